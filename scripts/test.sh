@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# The project's test command: sets up what is missing, then runs the whole test suite.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+cargo test --workspace --locked "$@"
