@@ -1,7 +1,7 @@
 //! Derivative drivers: values, dense Jacobians and weighted Hessians of one block.
 
 use crate::BlockFn;
-use num_dual::{Dual2SVec64, DualNum, DualSVec64, HyperDualSVec64};
+use num_dual::{Dual2SVec64, DualSVec64, HyperDualSVec64};
 
 /// Up to this many inputs a block is differentiated in a single forward pass; above it the
 /// inputs are seeded in chunks.
