@@ -52,7 +52,9 @@
 //! next solve uses them without rebuilding anything.
 
 mod block;
+mod compile;
 mod error;
+mod eval;
 mod index;
 mod model;
 mod problem;

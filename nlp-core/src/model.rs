@@ -243,7 +243,11 @@ impl VarsBuilder<'_> {
         self.model.claim("variable group", &self.name)?;
         for i in 0..self.lower.len() {
             let (lo, hi) = (self.lower[i], self.upper[i]);
-            if lo.is_nan() || hi.is_nan() || lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY
+            if lo.is_nan()
+                || hi.is_nan()
+                || lo > hi
+                || lo == f64::INFINITY
+                || hi == f64::NEG_INFINITY
             {
                 return Err(ModelError::InvalidBounds {
                     what: format!("{}[{i}]", self.name),
@@ -447,7 +451,11 @@ impl FamilyBuilder<'_> {
                 RowBounds::Uniform(lo, hi) => (*lo, *hi),
                 RowBounds::PerRow(f) => f(&self.index.tuple(r)),
             };
-            if lo.is_nan() || hi.is_nan() || lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY
+            if lo.is_nan()
+                || hi.is_nan()
+                || lo > hi
+                || lo == f64::INFINITY
+                || hi == f64::NEG_INFINITY
             {
                 return Err(ModelError::InvalidBounds {
                     what: format!(

@@ -68,7 +68,10 @@ impl fmt::Display for Statistics {
             self.jacobian_nonzeros, self.hessian_nonzeros
         )?;
         for (name, class, blocks) in &self.terms {
-            writeln!(f, "  objective term {name:<20} {class:<9} {blocks:>6} blocks")?;
+            writeln!(
+                f,
+                "  objective term {name:<20} {class:<9} {blocks:>6} blocks"
+            )?;
         }
         for fam in &self.families {
             writeln!(
@@ -165,7 +168,11 @@ impl fmt::Display for PointReport {
         for t in &self.terms {
             writeln!(f, "  term {:<24} {:.10e}", t.name, t.value)?;
         }
-        writeln!(f, "variable bounds: worst violation {:.3e}", self.bound_violation)?;
+        writeln!(
+            f,
+            "variable bounds: worst violation {:.3e}",
+            self.bound_violation
+        )?;
         for fam in &self.families {
             write!(
                 f,
@@ -205,6 +212,11 @@ pub struct FamilyCheck {
     pub passed: bool,
 }
 
+/// `a` is worse than `b`: larger, or NaN where `b` is not.
+fn worse(a: f64, b: f64) -> bool {
+    a > b || (a.is_nan() && !b.is_nan())
+}
+
 impl Problem {
     /// Statistics of the problem.
     pub fn statistics(&self) -> Statistics {
@@ -212,7 +224,11 @@ impl Problem {
         let mut families = Vec::new();
         for (c, info) in self.families.iter().zip(self.families()) {
             rows_by_class[c.entry.class as usize] += info.rows.len();
-            let nnz: usize = c.plans.iter().map(|p| p.free.len() * c.rows_per_block).sum();
+            let nnz: usize = c
+                .plans
+                .iter()
+                .map(|p| p.free.len() * c.rows_per_block)
+                .sum();
             families.push(FamilyStats {
                 name: info.name.clone(),
                 class: info.class,
@@ -280,7 +296,10 @@ impl Problem {
             .zip(self.x_lower().iter().zip(self.x_upper()))
             .map(|(&v, (&lo, &hi))| (lo - v).max(v - hi).max(0.0))
             .fold(0.0, f64::max);
-        let max_violation = families.iter().map(|f| f.worst).fold(bound_violation, f64::max);
+        let max_violation = families
+            .iter()
+            .map(|f| f.worst)
+            .fold(bound_violation, f64::max);
         let kkt = match mult {
             Some(m) => Some(self.kkt(x, &g, m, max_violation)?),
             None => None,
@@ -295,7 +314,13 @@ impl Problem {
         })
     }
 
-    fn kkt(&self, x: &[f64], g: &[f64], m: &Multipliers, primal: f64) -> Result<KktReport, EvalError> {
+    fn kkt(
+        &self,
+        x: &[f64],
+        g: &[f64],
+        m: &Multipliers,
+        primal: f64,
+    ) -> Result<KktReport, EvalError> {
         let n = self.n();
         let len = |what, v: &[f64], want| {
             if v.len() == want {
@@ -398,17 +423,19 @@ impl Problem {
                 let w: Vec<f64> = (0..c.rows_per_block).map(|_| weight()).collect();
                 let label = c.block_label(b);
                 let chk = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    c.entry.block.check(&p.index, &local, c.rows_per_block, &w, opts)
+                    c.entry
+                        .block
+                        .check(&p.index, &local, c.rows_per_block, &w, opts)
                 }))
                 .map_err(|_| EvalError::Panicked {
                     family: c.entry.name.clone(),
                     label: label.clone(),
                     message: "panic during the derivative check".into(),
                 })?;
-                if !(chk.jacobian.error <= fc.jacobian.0.error) {
+                if worse(chk.jacobian.error, fc.jacobian.0.error) {
                     fc.jacobian = (chk.jacobian.clone(), label.clone());
                 }
-                if !(chk.hessian.error <= fc.hessian.0.error) {
+                if worse(chk.hessian.error, fc.hessian.0.error) {
                     fc.hessian = (chk.hessian.clone(), label.clone());
                 }
                 if c.entry.class == Class::Linear {

@@ -1,0 +1,591 @@
+//! The modelling language: structure, derivatives, reports and errors.
+#![allow(clippy::unwrap_used)]
+
+use nlp_core::{
+    Block, CheckOptions, Class, EvalError, IndexSet, Model, ModelError, Multipliers, Problem,
+    Scalar,
+};
+
+// ---------------------------------------------------------------- HS071 and Rosenbrock
+
+struct Hs071Obj;
+impl Block for Hs071Obj {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2];
+    }
+}
+struct Hs071Cons;
+impl Block for Hs071Cons {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] * x[1] * x[2] * x[3];
+        out[1] = x.iter().map(|&v| v * v).sum();
+    }
+}
+
+fn hs071() -> Problem {
+    let mut m = Model::new("hs071");
+    let x = m
+        .variables("x", 4)
+        .bounds(1.0, 5.0)
+        .start(&[1.0, 5.0, 5.0, 1.0])
+        .add()
+        .unwrap();
+    m.objective("f", Hs071Obj).reads(&[x.all()]).add().unwrap();
+    m.constraints(
+        "c",
+        IndexSet::named("row", &["product", "sphere"]),
+        Hs071Cons,
+    )
+    .block_dims(0)
+    .reads(&[x.all()])
+    .bounds_with(|i| {
+        if i[0] == 0 {
+            (25.0, f64::INFINITY)
+        } else {
+            (40.0, 40.0)
+        }
+    })
+    .add()
+    .unwrap();
+    m.compile().unwrap()
+}
+
+/// Optimum of HS071 and its multipliers as printed by Ipopt's C example (`hs071_c`, in Ipopt's
+/// documentation), seven to nine digits, in Ipopt's sign convention.
+const HS071_X: [f64; 4] = [1.0, 4.742_999_63, 3.821_149_98, 1.379_408_29];
+const HS071_LAMBDA: [f64; 2] = [-0.552_293_7, 0.161_468_6];
+const HS071_ZL: [f64; 4] = [1.087_871, 0.0, 0.0, 0.0];
+
+#[test]
+fn hs071_structure_values_and_kkt() {
+    let p = hs071();
+    assert_eq!((p.n(), p.m()), (4, 2));
+    let (r, c) = p.jacobian_structure();
+    // Both rows read all four variables: a dense 2 x 4 block, row-major.
+    let want: Vec<(usize, usize)> = (0..2).flat_map(|i| (0..4).map(move |j| (i, j))).collect();
+    assert_eq!(
+        r.iter().copied().zip(c.iter().copied()).collect::<Vec<_>>(),
+        want
+    );
+    let (hr, hc) = p.hessian_structure();
+    let mut pairs: Vec<_> = hr.iter().copied().zip(hc.iter().copied()).collect();
+    pairs.sort();
+    let want: Vec<_> = (0..4).flat_map(|i| (0..=i).map(move |j| (i, j))).collect();
+    assert_eq!(pairs, want);
+    assert_eq!(p.g_lower(), &[25.0, 40.0]);
+    assert_eq!(p.g_upper(), &[f64::INFINITY, 40.0]);
+
+    let rep = p
+        .report(
+            &HS071_X,
+            Some(&Multipliers {
+                rows: HS071_LAMBDA.to_vec(),
+                lower: HS071_ZL.to_vec(),
+                upper: vec![0.0; 4],
+            }),
+        )
+        .unwrap();
+    assert!((rep.objective - 17.014_017_3).abs() < 1e-6, "{rep}");
+    assert!(rep.max_violation < 1e-6, "{rep}");
+    let kkt = rep.kkt.unwrap();
+    // The published multipliers have seven digits: the residual is at that level.
+    assert!(kkt.residual < 1e-5, "{kkt:?}");
+    // Wrong multipliers give a large residual.
+    let bad = p
+        .report(
+            &HS071_X,
+            Some(&Multipliers {
+                rows: vec![0.0, 0.0],
+                lower: vec![0.0; 4],
+                upper: vec![0.0; 4],
+            }),
+        )
+        .unwrap();
+    assert!(bad.kkt.unwrap().stationarity > 1.0);
+}
+
+#[test]
+fn hs071_derivatives_and_lagrangian_hessian_by_hand() {
+    let p = hs071();
+    for c in p
+        .check_derivatives(p.start(), &CheckOptions::default())
+        .unwrap()
+    {
+        assert!(c.passed, "{c:?}");
+    }
+    // Hessian of the Lagrangian at x with sigma = 1 and lambda = (l0, l1), by hand.
+    let x = [1.2, 3.4, 2.1, 1.7];
+    let (l0, l1) = (0.3, -0.7);
+    let mut v = vec![0.0; p.hessian_structure().0.len()];
+    p.hessian_values(&x, 1.0, &[l0, l1], &mut v).unwrap();
+    let hf = |i: usize, j: usize| -> f64 {
+        // f = x0 x3 (x0 + x1 + x2) + x2
+        match (i, j) {
+            (0, 0) => 2.0 * x[3],
+            (1, 0) | (2, 0) => x[3],
+            (3, 0) => 2.0 * x[0] + x[1] + x[2],
+            (3, 1) | (3, 2) => x[0],
+            _ => 0.0,
+        }
+    };
+    let hg0 = |i: usize, j: usize| -> f64 {
+        if i == j {
+            0.0
+        } else {
+            (0..4).filter(|&k| k != i && k != j).map(|k| x[k]).product()
+        }
+    };
+    let (hr, hc) = p.hessian_structure();
+    for ((&i, &j), &val) in hr.iter().zip(hc).zip(&v) {
+        let want = hf(i, j) + l0 * hg0(i, j) + l1 * if i == j { 2.0 } else { 0.0 };
+        assert!((val - want).abs() < 1e-12, "({i},{j}) {val} {want}");
+    }
+}
+
+struct Rosenbrock;
+impl Block for Rosenbrock {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        let a = x[1] - x[0] * x[0];
+        let b = -x[0] + 1.0;
+        out[0] = a * a * 100.0 + b * b;
+    }
+}
+
+#[test]
+fn rosenbrock_gradient_and_hessian_by_hand() {
+    let mut m = Model::new("rosenbrock");
+    let x = m.variables("x", 2).start(&[-1.2, 1.0]).add().unwrap();
+    m.objective("f", Rosenbrock)
+        .reads(&[x.all()])
+        .add()
+        .unwrap();
+    let p = m.compile().unwrap();
+    assert_eq!(p.m(), 0);
+    let z = [-1.2, 1.0];
+    assert!((p.objective(&z).unwrap() - 24.2).abs() < 1e-12);
+    let mut g = [0.0; 2];
+    p.gradient(&z, &mut g).unwrap();
+    // df/dx0 = -400 x0 (x1 - x0^2) - 2 (1 - x0); df/dx1 = 200 (x1 - x0^2)
+    assert!((g[0] - (-215.6)).abs() < 1e-10, "{g:?}");
+    assert!((g[1] - (-88.0)).abs() < 1e-10, "{g:?}");
+    let mut h = vec![0.0; 3];
+    p.hessian_values(&z, 2.0, &[], &mut h).unwrap();
+    let (hr, hc) = p.hessian_structure();
+    for ((&i, &j), &v) in hr.iter().zip(hc).zip(&h) {
+        let want = match (i, j) {
+            (0, 0) => 1200.0 * z[0] * z[0] - 400.0 * z[1] + 2.0,
+            (1, 0) => -400.0 * z[0],
+            (1, 1) => 200.0,
+            _ => unreachable!(),
+        };
+        assert!((v - 2.0 * want).abs() < 1e-9, "({i},{j}) {v}");
+    }
+    assert_eq!(p.objective(&[1.0, 1.0]).unwrap(), 0.0);
+}
+
+// ---------------------------------------------------------------- structure
+
+/// Rows (x_i - x_{i+1}, x_i * x_{i+1}) for each link i: two rows per block.
+struct Link;
+impl Block for Link {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] - x[1];
+        out[1] = x[0] * x[1];
+    }
+}
+struct Product;
+impl Block for Product {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] * x[1];
+    }
+}
+struct SumSq;
+impl Block for SumSq {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] * x[0];
+    }
+}
+
+#[test]
+fn chain_structure_with_a_fixed_variable() {
+    let mut m = Model::new("chain");
+    let x = m
+        .variables("x", 5)
+        .start_all(1.0)
+        .fix(2, 0.5)
+        .add()
+        .unwrap();
+    m.objective("sq", SumSq)
+        .over(IndexSet::range("i", 0..5))
+        .reads_with(move |i| vec![x.at(i[0])])
+        .class(Class::Quadratic)
+        .add()
+        .unwrap();
+    m.constraints(
+        "link",
+        IndexSet::range("i", 0..4).times_named("r", &["diff", "prod"]),
+        Link,
+    )
+    .block_dims(1)
+    .reads_with(move |i| vec![x.at(i[0]), x.at(i[0] + 1)])
+    .equal(0.0)
+    .add()
+    .unwrap();
+    let p = m.compile().unwrap();
+    // x[2] is fixed: free variables are x0, x1, x3, x4 -> columns 0, 1, 2, 3.
+    assert_eq!(p.n(), 4);
+    assert_eq!(p.m(), 8);
+    let col = |full: usize| match full {
+        0 => Some(0),
+        1 => Some(1),
+        2 => None,
+        3 => Some(2),
+        4 => Some(3),
+        _ => unreachable!(),
+    };
+    let mut want = Vec::new();
+    for i in 0..4 {
+        for r in 0..2 {
+            for v in [i, i + 1] {
+                if let Some(c) = col(v) {
+                    want.push((2 * i + r, c));
+                }
+            }
+        }
+    }
+    let (jr, jc) = p.jacobian_structure();
+    assert_eq!(
+        jr.iter()
+            .copied()
+            .zip(jc.iter().copied())
+            .collect::<Vec<_>>(),
+        want
+    );
+    // Hessian: diagonal from the objective and the product rows; off-diagonals (i+1, i) from
+    // the product rows of links whose two ends are free: (1,0) and (3,2) in free numbering.
+    let (hr, hc) = p.hessian_structure();
+    let mut pairs: Vec<_> = hr.iter().copied().zip(hc.iter().copied()).collect();
+    pairs.sort();
+    assert_eq!(pairs, vec![(0, 0), (1, 0), (1, 1), (2, 2), (3, 2), (3, 3)]);
+    assert_eq!(p.row_label(3), "link[i=1,r=prod]");
+    assert_eq!(p.var_label(2), "x[3]");
+    // The fixed value is used: row link[i=1,r=diff] = x1 - 0.5.
+    let mut g = vec![0.0; 8];
+    p.constraints(&[1.0, 2.0, 3.0, 4.0], &mut g).unwrap();
+    assert_eq!(&g[2..6], &[1.5, 1.0, 0.5 - 3.0, 1.5]);
+    let st = p.statistics();
+    assert_eq!(
+        (st.variables, st.fixed, st.rows, st.equality_rows),
+        (5, 1, 8, 8)
+    );
+    assert_eq!(st.jacobian_nonzeros, 12);
+    assert_eq!(st.hessian_nonzeros, 6);
+    let text = st.to_string();
+    assert!(text.contains("link"), "{text}");
+    for c in p
+        .check_derivatives(&[0.3, -0.2, 1.1, 0.7], &CheckOptions::default())
+        .unwrap()
+    {
+        assert!(c.passed, "{c:?}");
+    }
+}
+
+#[test]
+fn linear_family_contributes_no_hessian_and_curvature_is_flagged() {
+    let mut m = Model::new("lin");
+    let x = m.variables("x", 2).add().unwrap();
+    m.objective("f", SumSq)
+        .reads(&[x.at(0)])
+        .class(Class::Quadratic)
+        .add()
+        .unwrap();
+    // Declared linear but x0 * x1 is not: nlp-core skips its Hessian, the check flags it.
+    m.constraints("liar", IndexSet::scalar(), Product)
+        .reads(&[x.all()])
+        .class(Class::Linear)
+        .add()
+        .unwrap();
+    let p = m.compile().unwrap();
+    assert_eq!(p.m(), 1);
+    // Only the objective's (0, 0): the linear family adds no Hessian entry.
+    assert_eq!(p.hessian_structure().0.len(), 1);
+    let checks = p
+        .check_derivatives(&[1.0, 2.0], &CheckOptions::default())
+        .unwrap();
+    let liar = checks.iter().find(|c| c.name == "liar").unwrap();
+    assert!(liar.curvature_if_linear > 0.5 && !liar.passed, "{liar:?}");
+    let f = checks.iter().find(|c| c.name == "f").unwrap();
+    assert!(f.passed, "{f:?}");
+}
+
+// ---------------------------------------------------------------- reports
+
+struct Identity;
+impl Block for Identity {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0];
+    }
+}
+
+#[test]
+fn report_names_the_worst_row_of_each_family() {
+    let mut m = Model::new("viol");
+    let x = m.variables("x", 4).bounds(0.0, 1.0).add().unwrap();
+    m.objective("lin", Identity)
+        .reads(&[x.at(0)])
+        .class(Class::Linear)
+        .add()
+        .unwrap();
+    m.constraints("cap", IndexSet::range("i", 0..4), Identity)
+        .reads_with(move |i| vec![x.at(i[0])])
+        .upper(0.5)
+        .class(Class::Linear)
+        .add()
+        .unwrap();
+    m.constraints("floor", IndexSet::range("i", 0..4), Identity)
+        .reads_with(move |i| vec![x.at(i[0])])
+        .lower(0.2)
+        .class(Class::Linear)
+        .add()
+        .unwrap();
+    let p = m.compile().unwrap();
+    let r = p.report(&[0.3, 0.9, 1.25, 0.0], None).unwrap();
+    assert_eq!(r.objective, 0.3);
+    let cap = &r.families[0];
+    assert_eq!(cap.label.as_deref(), Some("cap[i=2]"));
+    assert!((cap.worst - 0.75).abs() < 1e-15);
+    let floor = &r.families[1];
+    assert_eq!(floor.label.as_deref(), Some("floor[i=3]"));
+    assert!((floor.worst - 0.2).abs() < 1e-15);
+    assert!((r.bound_violation - 0.25).abs() < 1e-15);
+    assert!((r.max_violation - 0.75).abs() < 1e-15);
+    assert_eq!(r.worst_family().unwrap().name, "cap");
+    let ok = p.report(&[0.3, 0.3, 0.3, 0.3], None).unwrap();
+    assert_eq!(ok.max_violation, 0.0);
+    assert!(ok.families.iter().all(|f| f.label.is_none()));
+    assert!((ok.families[0].min_slack - 0.2).abs() < 1e-15);
+}
+
+// ---------------------------------------------------------------- parameters
+
+/// (x - target)^2 with the target as a parameter.
+struct Target {
+    target: f64,
+}
+impl Block for Target {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        let d = x[0] - self.target;
+        out[0] = d * d;
+    }
+}
+
+#[test]
+fn parameters_change_without_rebuilding() {
+    let mut m = Model::new("param");
+    let x = m.variables("x", 1).add().unwrap();
+    m.objective("dist", Target { target: 1.0 })
+        .reads(&[x.all()])
+        .add()
+        .unwrap();
+    let mut p = m.compile().unwrap();
+    let before = p.jacobian_structure().0.as_ptr();
+    assert_eq!(p.objective(&[3.0]).unwrap(), 4.0);
+    p.block_mut::<Target>("dist").unwrap().target = 2.5;
+    assert_eq!(p.objective(&[3.0]).unwrap(), 0.25);
+    assert_eq!(p.jacobian_structure().0.as_ptr(), before);
+    assert!(matches!(
+        p.block_mut::<Identity>("dist"),
+        Err(ModelError::WrongType { .. })
+    ));
+    assert!(matches!(
+        p.block_mut::<Target>("nope"),
+        Err(ModelError::UnknownName { .. })
+    ));
+}
+
+// ---------------------------------------------------------------- errors
+
+#[test]
+fn declaration_errors_name_what_is_wrong() {
+    let mut m = Model::new("bad");
+    let x = m.variables("x", 3).add().unwrap();
+    let e = m.variables("x", 2).add().unwrap_err();
+    assert_eq!(
+        e,
+        ModelError::DuplicateName {
+            kind: "variable group",
+            name: "x".into()
+        }
+    );
+    let e = m
+        .variables("y", 2)
+        .lower(&[0.0, 2.0])
+        .upper(&[1.0, 1.0])
+        .add()
+        .unwrap_err();
+    assert!(e.to_string().contains("y[1]"), "{e}");
+    let e = m.variables("z", 2).start(&[1.0]).add().unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::DimensionMismatch {
+                expected: 2,
+                got: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = m.variables("w", 1).bounds(f64::NAN, 1.0).add().unwrap_err();
+    assert!(matches!(e, ModelError::InvalidBounds { .. }), "{e}");
+    let e = m.variables("bad name", 1).add().unwrap_err();
+    assert!(matches!(e, ModelError::InvalidName { .. }), "{e}");
+    let e = m
+        .constraints("c", IndexSet::range("i", 0..3), Identity)
+        .reads(&[x.at(5)])
+        .add()
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::VariableOutOfRange {
+                index: 6,
+                len: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = m
+        .constraints("c", IndexSet::range("i", 0..3), Identity)
+        .bounds_with(|i| if i[0] == 2 { (1.0, 0.0) } else { (0.0, 1.0) })
+        .add()
+        .unwrap_err();
+    assert!(e.to_string().contains("c[i=2]"), "{e}");
+    let e = m
+        .constraints("c", IndexSet::range("i", 0..3), Identity)
+        .block_dims(2)
+        .add()
+        .unwrap_err();
+    assert!(matches!(e, ModelError::BlockDims { .. }), "{e}");
+    let e = m
+        .constraints("c", IndexSet::range("i", 0..3).times("i", 0..2), Identity)
+        .add()
+        .unwrap_err();
+    assert!(matches!(e, ModelError::IndexSet { .. }), "{e}");
+    m.constraints("twice", IndexSet::scalar(), Identity)
+        .reads(&[x.at(1), x.at(1)])
+        .add()
+        .unwrap();
+    let e = m.compile().err().unwrap();
+    assert!(matches!(e, ModelError::NoObjective), "{e}");
+}
+
+#[test]
+fn duplicate_reads_are_rejected_at_compile() {
+    let mut m = Model::new("dup");
+    let x = m.variables("x", 3).add().unwrap();
+    m.objective("f", Identity).reads(&[x.at(0)]).add().unwrap();
+    m.constraints("twice", IndexSet::range("i", 0..2), Identity)
+        .reads_with(move |i| vec![x.at(1), x.at(i[0])])
+        .add()
+        .unwrap();
+    let e = m.compile().err().unwrap();
+    assert_eq!(
+        e,
+        ModelError::DuplicateRead {
+            family: "twice".into(),
+            block: "i=1".into(),
+            variable: "x[1]".into()
+        }
+    );
+}
+
+/// sqrt(x - 1): NaN below 1; panics above 100.
+struct Fragile;
+impl Block for Fragile {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        if x[0].value() > 100.0 {
+            panic!("too far: {}", x[0].value());
+        }
+        out[0] = (x[0] - 1.0).sqrt();
+    }
+}
+
+#[test]
+fn evaluation_errors_name_family_index_and_point() {
+    let mut m = Model::new("fragile");
+    let x = m.variables("x", 2).add().unwrap();
+    m.objective("f", Identity).reads(&[x.at(0)]).add().unwrap();
+    m.constraints("root", IndexSet::range("k", 0..2), Fragile)
+        .reads_with(move |i| vec![x.at(i[0])])
+        .add()
+        .unwrap();
+    let p = m.compile().unwrap();
+    let mut g = [0.0; 2];
+    let e = p.constraints(&[2.0, 0.5], &mut g).unwrap_err();
+    assert_eq!(
+        e,
+        EvalError::NonFinite {
+            family: "root".into(),
+            label: "root[k=1]".into(),
+            what: "value",
+            point: vec![0.5]
+        }
+    );
+    let mut j = [0.0; 2];
+    let e = p.jacobian_values(&[0.5, 2.0], &mut j).unwrap_err();
+    assert!(
+        matches!(&e, EvalError::NonFinite { label, .. } if label == "root[k=0]"),
+        "{e}"
+    );
+    let e = p.constraints(&[2.0, 200.0], &mut g).unwrap_err();
+    match e {
+        EvalError::Panicked {
+            family,
+            label,
+            message,
+        } => {
+            assert_eq!((family.as_str(), label.as_str()), ("root", "root[k=1]"));
+            assert!(message.contains("too far"), "{message}");
+        }
+        other => panic!("{other}"),
+    }
+    let e = p.constraints(&[2.0], &mut g).unwrap_err();
+    assert!(matches!(
+        e,
+        EvalError::Length {
+            expected: 2,
+            got: 1,
+            ..
+        }
+    ));
+    let r = p.report(&[2.0, 0.5], None).unwrap_err();
+    assert_eq!(r.family(), Some("root"));
+}
+
+#[test]
+fn counters_count_evaluations() {
+    let p = hs071();
+    let x = p.start().to_vec();
+    let before = p.eval_stats();
+    p.objective(&x).unwrap();
+    p.objective(&x).unwrap();
+    let mut g = vec![0.0; 2];
+    p.constraints(&x, &mut g).unwrap();
+    let d = p.eval_stats().since(&before);
+    assert_eq!((d.f.calls, d.g.calls, d.jac.calls), (2, 1, 0));
+    assert_eq!(d.calls(), 3);
+}
+
+#[test]
+fn constraints_and_jacobian_in_one_pass_agree() {
+    let p = hs071();
+    let x = [1.3, 4.0, 3.5, 1.1];
+    let (mut g1, mut g2) = (vec![0.0; 2], vec![0.0; 2]);
+    let (mut j1, mut j2) = (vec![0.0; 8], vec![0.0; 8]);
+    p.constraints(&x, &mut g1).unwrap();
+    p.jacobian_values(&x, &mut j1).unwrap();
+    p.constraints_and_jacobian(&x, &mut g2, &mut j2).unwrap();
+    assert_eq!((g1, j1), (g2, j2));
+}
