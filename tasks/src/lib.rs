@@ -1,1 +1,12 @@
-//! Placeholder: filled by a later issue.
+//! The bimanual movement planner of ARoS (Costa e Silva et al., 2015): the final posture
+//! problem Pa and the bounce posture problem Pb of each movement, written in the modelling
+//! language of `nlp-core` over the robot model of `robot-model`, solved by the `backends`.
+
+pub mod costs;
+mod error;
+pub mod families;
+pub mod kin;
+pub mod problems;
+pub mod trajectory;
+
+pub use error::PlanError;

@@ -1,0 +1,493 @@
+//! The paper's problems written in the modelling language: the final posture problem Pa
+//! (eqs. 6 to 10) and the bounce posture problem Pb (eqs. 11 to 15).
+
+use crate::costs::{HandPathSegment, JointDisplacement, DEFAULT_WEIGHTS};
+use crate::error::PlanError;
+use crate::families::{
+    ObstacleRows, OtherArmRows, PoseMode, PoseRows, TableRows, TargetRows, TorsoRows,
+    TrajectoryJoints,
+};
+use crate::kin::{ArmKin, Layout};
+use crate::trajectory::{bounce, direct, samples, Timing};
+use nlp_core::{Class, IndexSet, Model, Sel};
+use robot_model::{ArmModel, CarriedObject, Ellipsoid, Robot, N_JOINTS};
+use std::sync::Arc;
+
+/// Settings of the planner shared by every problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerSettings {
+    /// Duration and bounce time.
+    pub timing: Timing,
+    /// Number of time steps N_T: samples t_i = i T_d / N_T, i = 1..=N_T, carry the constraints.
+    pub n_t: usize,
+    /// Pose rows as squared norms (the paper) or equalities.
+    pub pose_mode: PoseMode,
+    /// Bound of `|h1|^2` (mm^2) in squared mode (HUMP's 1 mm^2, aros-facts.md).
+    pub delta_pos: f64,
+    /// Bound of `|h2|^2` in squared mode (the paper's delta = 1e-3).
+    pub delta_or: f64,
+    /// Clearance of the obstacle rows (mm; HUMP's 5, aros-facts.md).
+    pub obstacle_clearance: f64,
+    /// The clearance schedule eps(t) of eq. (14): `(tau_end, clearance)` pieces in increasing
+    /// `tau_end`; samples after the last piece have no row (at tau = 1 the fingers touch the
+    /// object, so the row cannot hold there: aros-facts.md, readings).
+    pub target_clearance: Vec<(f64, f64)>,
+    /// Solutions keep this far inside the arm's joint limits (rad; HUMP keeps 1 degree).
+    pub limit_margin: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            timing: Timing::default(),
+            n_t: 20,
+            pose_mode: PoseMode::Equality,
+            delta_pos: 1.0,
+            delta_or: 1e-3,
+            obstacle_clearance: 5.0,
+            target_clearance: vec![(0.8, 50.0)],
+            limit_margin: 1f64.to_radians(),
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// Checks the settings, naming the field at fault.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |field: &str, value: f64| PlanError::Setting {
+            field: field.to_string(),
+            value,
+        };
+        if !(self.timing.td > 0.0 && self.timing.td.is_finite()) {
+            return Err(bad("td", self.timing.td));
+        }
+        if !(self.timing.tb > 0.0 && self.timing.tb < 1.0) {
+            return Err(bad("tb", self.timing.tb));
+        }
+        if self.n_t < 2 || self.n_t > 10_000 {
+            return Err(bad("n_t", self.n_t as f64));
+        }
+        for (f, v) in [("delta_pos", self.delta_pos), ("delta_or", self.delta_or)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(bad(f, v));
+            }
+        }
+        if !(self.obstacle_clearance >= 0.0 && self.obstacle_clearance.is_finite()) {
+            return Err(bad("obstacle_clearance", self.obstacle_clearance));
+        }
+        if !(self.limit_margin >= 0.0 && self.limit_margin < 0.2) {
+            return Err(bad("limit_margin", self.limit_margin));
+        }
+        let mut last = 0.0;
+        for &(t, c) in &self.target_clearance {
+            if !(t > last && t <= 1.0) {
+                return Err(bad("target_clearance.tau_end", t));
+            }
+            if !(c >= 0.0 && c.is_finite()) {
+                return Err(bad("target_clearance.clearance", c));
+            }
+            last = t;
+        }
+        Ok(())
+    }
+
+    fn target_clearance_at(&self, tau: f64) -> Option<f64> {
+        self.target_clearance
+            .iter()
+            .find(|(t, _)| tau <= *t + 1e-12)
+            .map(|&(_, c)| c)
+    }
+}
+
+/// An obstacle of a problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    /// The scene object's name (row labels use it).
+    pub name: String,
+    /// Its ellipsoid.
+    pub shape: Ellipsoid,
+    /// The carried object's spheres are exempt against it (the support an object is placed on).
+    pub exempt_carried: bool,
+}
+
+/// The other arm, at rest during this arm's movement.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OtherArm {
+    /// Its sphere centres in W (mm), its carried object's included.
+    pub spheres: Vec<[f64; 3]>,
+    /// Their radii (mm).
+    pub radii: Vec<f64>,
+}
+
+/// What one arm's problem is about.
+#[derive(Clone, Debug)]
+pub struct ArmSetting {
+    /// The arm's model.
+    pub arm: ArmModel,
+    /// The start posture theta_0 (rad).
+    pub theta0: [f64; N_JOINTS],
+    /// What the hand holds.
+    pub carried: Option<CarriedObject>,
+    /// The obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// The other arm.
+    pub other: OtherArm,
+    /// Cost term names.
+    pub costs: Vec<String>,
+}
+
+/// The target of a final posture problem.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseTarget {
+    /// X_tar: where the grasp point `H + d_HO z7` must be (mm).
+    pub x_tar: [f64; 3],
+    /// z_tar: the direction of the hand axis x7 (unit).
+    pub z_tar: [f64; 3],
+    /// d_HO(theta_9) (mm).
+    pub d_ho: f64,
+    /// The hand joints at the final posture: spread, three flexions (rad).
+    pub hand: [f64; 4],
+}
+
+fn sphere_set(kin: &ArmKin) -> Vec<String> {
+    kin.sphere_names()
+}
+
+fn names(v: &[String]) -> Vec<&str> {
+    v.iter().map(|s| s.as_str()).collect()
+}
+
+/// Adds the collision families (torso, table, obstacles, other arm) over `blocks` x spheres.
+fn add_collisions(
+    m: &mut Model,
+    robot: &Robot,
+    kin: &Arc<ArmKin>,
+    setting: &ArmSetting,
+    settings: &PlannerSettings,
+    blocks: IndexSet,
+    x: Sel,
+) -> Result<(), PlanError> {
+    let bd = blocks.dims().len();
+    let spheres = sphere_set(kin);
+    let sp = names(&spheres);
+    let per_sphere = |b: &IndexSet| b.clone().times_named("k", &sp);
+    m.constraints(
+        "torso",
+        per_sphere(&blocks),
+        TorsoRows {
+            kin: kin.clone(),
+            torso: robot.torso.clone(),
+        },
+    )
+    .block_dims(bd)
+    .reads(&[x])
+    .upper(0.0)
+    .add()?;
+    m.constraints(
+        "table",
+        per_sphere(&blocks),
+        TableRows {
+            kin: kin.clone(),
+            height: robot.table_height,
+        },
+    )
+    .block_dims(bd)
+    .reads(&[x])
+    .upper(0.0)
+    .add()?;
+    if !setting.obstacles.is_empty() {
+        let obj_names: Vec<&str> = setting.obstacles.iter().map(|o| o.name.as_str()).collect();
+        let n15 = robot_model::N_SPHERES;
+        let exempt = setting
+            .obstacles
+            .iter()
+            .map(|o| {
+                (0..spheres.len())
+                    .map(|k| o.exempt_carried && k >= n15)
+                    .collect()
+            })
+            .collect();
+        m.constraints(
+            "obstacles",
+            blocks
+                .clone()
+                .times_named("object", &obj_names)
+                .times_named("k", &sp),
+            ObstacleRows {
+                kin: kin.clone(),
+                obstacles: setting
+                    .obstacles
+                    .iter()
+                    .map(|o| o.shape.prepared())
+                    .collect(),
+                exempt,
+                clearance: settings.obstacle_clearance,
+            },
+        )
+        .block_dims(bd)
+        .reads(&[x])
+        .upper(0.0)
+        .add()?;
+    }
+    if !setting.other.spheres.is_empty() {
+        m.constraints(
+            "other_arm",
+            blocks
+                .clone()
+                .times_named("k", &sp)
+                .times("j", 0..setting.other.spheres.len()),
+            OtherArmRows {
+                kin: kin.clone(),
+                other: setting.other.spheres.clone(),
+                other_radii: setting.other.radii.clone(),
+            },
+        )
+        .block_dims(bd)
+        .reads(&[x])
+        .upper(0.0)
+        .add()?;
+    }
+    Ok(())
+}
+
+fn add_costs(
+    m: &mut Model,
+    kin: &Arc<ArmKin>,
+    setting: &ArmSetting,
+    x: Sel,
+    problem: &str,
+    n_t: Option<usize>,
+) -> Result<(), PlanError> {
+    if setting.costs.is_empty() {
+        return Err(PlanError::NoCost {
+            problem: problem.to_string(),
+        });
+    }
+    let x0 = kin.vars_of(&setting.theta0);
+    for c in &setting.costs {
+        match c.as_str() {
+            "joint_displacement" | "weighted_joint_displacement" => {
+                let weights = if c == "joint_displacement" {
+                    vec![1.0; x0.len()]
+                } else {
+                    DEFAULT_WEIGHTS[..x0.len()].to_vec()
+                };
+                m.objective(
+                    c,
+                    JointDisplacement {
+                        x0: x0.clone(),
+                        weights,
+                    },
+                )
+                .reads(&[x])
+                .class(Class::Quadratic)
+                .add()?;
+            }
+            "hand_path" => {
+                let n_t = n_t.ok_or_else(|| PlanError::CostNotApplicable {
+                    cost: c.clone(),
+                    problem: problem.to_string(),
+                    why: "the hand's path exists only in a bounce posture problem".into(),
+                })?;
+                m.objective(c, HandPathSegment { kin: kin.clone() })
+                    .over(IndexSet::range("i", 1..=n_t))
+                    .reads(&[x])
+                    .add()?;
+            }
+            other => {
+                return Err(PlanError::UnknownCost {
+                    cost: other.to_string(),
+                    problem: problem.to_string(),
+                })
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Pa: the final posture of the 7 arm joints that reaches `target`, free of collisions, closest
+/// to the start posture (by the chosen costs).
+pub fn final_posture(
+    name: &str,
+    robot: &Robot,
+    setting: &ArmSetting,
+    target: &PoseTarget,
+    settings: &PlannerSettings,
+) -> Result<Model, PlanError> {
+    settings.validate()?;
+    let kin = Arc::new(ArmKin {
+        model: setting.arm.clone(),
+        carried: setting.carried.clone(),
+        layout: Layout::Final { hand: target.hand },
+    });
+    let mut m = Model::new(name);
+    let (lo, hi) = kin.var_bounds(settings.limit_margin);
+    let start: Vec<f64> = kin
+        .vars_of(&setting.theta0)
+        .iter()
+        .zip(lo.iter().zip(&hi))
+        .map(|(&v, (&l, &h))| v.clamp(l, h))
+        .collect();
+    let theta = m
+        .variables("theta", 7)
+        .lower(&lo)
+        .upper(&hi)
+        .start(&start)
+        .add()?;
+    add_costs(&mut m, &kin, setting, theta.all(), name, None)?;
+    let pose = PoseRows {
+        kin: kin.clone(),
+        x_tar: target.x_tar,
+        z_tar: target.z_tar,
+        d_ho: target.d_ho,
+        mode: settings.pose_mode,
+    };
+    match settings.pose_mode {
+        PoseMode::Squared => {
+            let (dp, dor) = (settings.delta_pos, settings.delta_or);
+            m.constraints(
+                "pose",
+                IndexSet::named("h", &["position", "orientation"]),
+                pose,
+            )
+            .block_dims(0)
+            .reads(&[theta.all()])
+            .bounds_with(move |i| (f64::NEG_INFINITY, if i[0] == 0 { dp } else { dor }))
+            .add()?;
+        }
+        PoseMode::Equality => {
+            m.constraints(
+                "pose",
+                IndexSet::named("h", &["x", "y", "z", "axis_u", "axis_v", "axis_dir"]),
+                pose,
+            )
+            .block_dims(0)
+            .reads(&[theta.all()])
+            .bounds_with(|i| {
+                if i[0] == 5 {
+                    (0.0, f64::INFINITY)
+                } else {
+                    (0.0, 0.0)
+                }
+            })
+            .add()?;
+        }
+    }
+    add_collisions(
+        &mut m,
+        robot,
+        &kin,
+        setting,
+        settings,
+        IndexSet::scalar(),
+        theta.all(),
+    )?;
+    Ok(m)
+}
+
+/// Pb: the bounce posture that makes the movement from `theta0` to `thetaf` free of collisions
+/// at every sample, closest to the start posture. `grasped` is the object being grasped, for
+/// the clearance rows of eq. (14); `free_hand` gives the hand joints a bounce posture (n_j = 9).
+pub fn bounce_posture(
+    name: &str,
+    robot: &Robot,
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    grasped: Option<&Ellipsoid>,
+    settings: &PlannerSettings,
+) -> Result<Model, PlanError> {
+    settings.validate()?;
+    let n_t = settings.n_t;
+    let taus = samples(n_t);
+    let tb = settings.timing.tb;
+    let kin = Arc::new(ArmKin {
+        model: setting.arm.clone(),
+        carried: setting.carried.clone(),
+        layout: Layout::Bounce {
+            theta0: setting.theta0,
+            thetaf: *thetaf,
+            free_hand,
+            direct: taus.iter().map(|&t| direct(t)).collect(),
+            bounce: taus.iter().map(|&t| bounce(t, tb)).collect(),
+        },
+    });
+    let nv = kin.n_vars();
+    let (lo, hi) = kin.var_bounds(settings.limit_margin);
+    let start: Vec<f64> = kin
+        .vars_of(&setting.theta0)
+        .iter()
+        .zip(lo.iter().zip(&hi))
+        .map(|(&v, (&l, &h))| v.clamp(l, h))
+        .collect();
+    let mut m = Model::new(name);
+    let theta = m
+        .variables("theta_b", nv)
+        .lower(&lo)
+        .upper(&hi)
+        .start(&start)
+        .add()?;
+    add_costs(&mut m, &kin, setting, theta.all(), name, Some(n_t))?;
+    // Eq. (12): the joints along the trajectory within the limits (a linear family).
+    let joints: Vec<usize> = if free_hand {
+        (0..N_JOINTS).collect()
+    } else {
+        (0..7).collect()
+    };
+    let jnames: Vec<String> = joints.iter().map(|j| format!("j{}", j + 1)).collect();
+    let (jlo, jhi) = (setting.arm.lower(), setting.arm.upper());
+    let margin = settings.limit_margin;
+    let js = joints.clone();
+    m.constraints(
+        "joint_limits",
+        IndexSet::range("i", 1..=n_t).times_named("joint", &names(&jnames)),
+        TrajectoryJoints {
+            kin: kin.clone(),
+            joints: joints.clone(),
+        },
+    )
+    .block_dims(1)
+    .reads(&[theta.all()])
+    .class(Class::Linear)
+    .bounds_with(move |i| {
+        let j = js[i[1]];
+        let mg = if j < 7 { margin } else { 0.0 };
+        (jlo[j] + mg, jhi[j] - mg)
+    })
+    .add()?;
+    add_collisions(
+        &mut m,
+        robot,
+        &kin,
+        setting,
+        settings,
+        IndexSet::range("i", 1..=n_t),
+        theta.all(),
+    )?;
+    if let Some(obj) = grasped {
+        let clearance: Vec<f64> = taus
+            .iter()
+            .map(|&t| settings.target_clearance_at(t).unwrap_or(0.0))
+            .collect();
+        let last = (1..=n_t)
+            .filter(|&i| settings.target_clearance_at(taus[i]).is_some())
+            .max();
+        if let Some(last) = last {
+            let spheres = sphere_set(&kin);
+            m.constraints(
+                "target_clearance",
+                IndexSet::range("i", 1..=last).times_named("k", &names(&spheres)),
+                TargetRows {
+                    kin: kin.clone(),
+                    target: obj.prepared(),
+                    clearance,
+                },
+            )
+            .block_dims(1)
+            .reads(&[theta.all()])
+            .upper(0.0)
+            .add()?;
+        }
+    }
+    Ok(m)
+}
