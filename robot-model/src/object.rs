@@ -1,0 +1,91 @@
+//! Spheres for an object carried in the hand (HUMP's `model_spheres`).
+
+use crate::error::ObjectError;
+use crate::frame::{Frame, Vec3};
+use autodiff::Scalar;
+
+/// An object held in the hand, modelled as spheres of one radius whose centres lie evenly on a
+/// segment fixed in the hand frame 7 (the palm's frame).
+///
+/// A column of diameter 90 and height 340 is 5 spheres of radius 45, their centres 125 mm either
+/// side of the column's centre on its axis ([`CarriedObject::cylinder`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CarriedObject {
+    /// The object's centre in the hand frame 7 (mm): the grip offset. For a grasp on the
+    /// object's centre this is `(0, 0, d_HO)`.
+    pub centre: [f64; 3],
+    /// The unit direction of the object's axis in frame 7.
+    pub axis: [f64; 3],
+    /// Distance from the centre to the outermost sphere centres along the axis (mm).
+    pub half_span: f64,
+    /// Radius of every sphere (mm).
+    pub radius: f64,
+    /// Number of spheres (1 puts one at the centre).
+    pub count: usize,
+}
+
+impl CarriedObject {
+    /// A cylinder of `diameter` and `height` (mm), as `count` spheres of radius `diameter / 2`
+    /// on its axis, the outer ones flush with the cylinder's ends (half-span
+    /// `height / 2 - diameter / 2`, at least 0). `centre` and `axis` are in frame 7; `axis` is
+    /// normalised.
+    ///
+    /// ```
+    /// use robot_model::CarriedObject;
+    /// // A column grasped from the side with x7 along its axis, its centre 60 mm from the palm
+    /// // centre along x7 and d_HO along z7.
+    /// let column = CarriedObject::cylinder(90.0, 340.0, 5, [60.0, 0.0, 120.0], [1.0, 0.0, 0.0])
+    ///     .unwrap();
+    /// assert_eq!(column.half_span, 125.0);
+    /// ```
+    pub fn cylinder(
+        diameter: f64,
+        height: f64,
+        count: usize,
+        centre: [f64; 3],
+        axis: [f64; 3],
+    ) -> Result<Self, ObjectError> {
+        for (field, value) in [("diameter", diameter), ("height", height)] {
+            if !(value > 0.0 && value.is_finite()) {
+                return Err(ObjectError::NotPositive { field, value });
+            }
+        }
+        if count == 0 {
+            return Err(ObjectError::NoSpheres);
+        }
+        let length = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        if !(length > 0.0 && length.is_finite()) {
+            return Err(ObjectError::BadAxis { length });
+        }
+        Ok(Self {
+            centre,
+            axis: [axis[0] / length, axis[1] / length, axis[2] / length],
+            half_span: (0.5 * (height - diameter)).max(0.0),
+            radius: 0.5 * diameter,
+            count,
+        })
+    }
+
+    /// The sphere centres in the hand frame 7 (mm).
+    pub fn local_centres(&self) -> Vec<[f64; 3]> {
+        (0..self.count)
+            .map(|i| {
+                let s = if self.count == 1 {
+                    0.0
+                } else {
+                    self.half_span * (2.0 * i as f64 / (self.count - 1) as f64 - 1.0)
+                };
+                std::array::from_fn(|j| self.centre[j] + s * self.axis[j])
+            })
+            .collect()
+    }
+
+    /// The sphere centres in W, given the hand frame 7 (`pose.frames[7]` of
+    /// [`crate::ArmPose`]).
+    pub fn sphere_centres<S: Scalar>(&self, palm: &Frame<S>) -> Vec<Vec3<S>> {
+        self.local_centres()
+            .into_iter()
+            .map(|q| palm.apply_f64(q))
+            .collect()
+    }
+}
