@@ -37,6 +37,9 @@ pub enum PlanError {
         /// The problem.
         problem: String,
     },
+    /// The grip cannot be formed.
+    #[error(transparent)]
+    Grip(#[from] robot_model::GripError),
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] nlp_core::ModelError),

@@ -7,6 +7,7 @@ mod error;
 pub mod families;
 pub mod kin;
 pub mod problems;
+pub mod toy_vehicle;
 pub mod trajectory;
 
 pub use error::PlanError;

@@ -3,71 +3,12 @@
 #![allow(clippy::unwrap_used)]
 
 use backends::{solver_by_name, NoObserver, Start, Status};
-use robot_model::{Arm, Ellipsoid, Robot};
+use robot_model::{Ellipsoid, Robot};
 use tasks::families::PoseMode;
-use tasks::problems::{
-    bounce_posture, final_posture, ArmSetting, Obstacle, OtherArm, PlannerSettings, PoseTarget,
-};
-
-/// The toy-vehicle scene of aros-facts.md, objects standing on the table (z = -600), as
-/// ellipsoids inscribed in their boxes and cylinders; the magenta column is the target.
-fn scene(robot: &Robot) -> (Vec<Obstacle>, Ellipsoid) {
-    let t = robot.table_height;
-    let col = [45.0, 45.0, 170.0];
-    let objs = [
-        ("blue_column", [430.0, -620.0, t + 170.0], col),
-        ("green_column", [880.0, 405.0, t + 170.0], col),
-        ("red_column", [855.0, -595.0, t + 170.0], col),
-        ("nut1", [650.0, -505.0, t + 20.0], [50.0, 43.5, 20.0]),
-        ("nut2", [775.0, 220.0, t + 20.0], [50.0, 43.5, 20.0]),
-        ("wheel1", [505.0, 545.0, t + 20.0], [70.0, 70.0, 20.0]),
-        ("wheel2", [905.0, -55.0, t + 20.0], [70.0, 70.0, 20.0]),
-        ("base", [550.0, 25.0, t + 15.0], [250.0, 250.0, 15.0]),
-    ];
-    let obstacles = objs
-        .iter()
-        .map(|(n, c, s)| Obstacle {
-            name: n.to_string(),
-            shape: Ellipsoid::upright(*c, *s),
-            exempt_carried: false,
-        })
-        .collect();
-    (
-        obstacles,
-        Ellipsoid::upright([725.0, 750.0, t + 170.0], col),
-    )
-}
+use tasks::problems::{bounce_posture, final_posture, ArmSetting, PlannerSettings, PoseTarget};
 
 fn setting(robot: &Robot) -> (ArmSetting, PoseTarget, Ellipsoid) {
-    let left = robot.arm(Arm::Left).clone();
-    let right = robot.arm(Arm::Right);
-    let (obstacles, magenta) = scene(robot);
-    let other = OtherArm {
-        spheres: right.sphere_centres(&right.home()).to_vec(),
-        radii: right.sphere_radii().to_vec(),
-    };
-    let theta9 = robot.hand.grip_theta_from_diameter(90.0).unwrap();
-    let target = PoseTarget {
-        // Side grasp, x7 down the column's axis, the hand 60 mm below its centre
-        // (aros-facts.md, "a layout known to be feasible").
-        x_tar: [
-            magenta.centre[0],
-            magenta.centre[1],
-            magenta.centre[2] - 60.0,
-        ],
-        z_tar: [0.0, 0.0, -1.0],
-        d_ho: robot.hand.d_ho(theta9),
-        hand: [0.0, theta9, theta9, theta9],
-    };
-    let s = ArmSetting {
-        theta0: left.home(),
-        arm: left,
-        carried: None,
-        obstacles,
-        other,
-        costs: vec!["joint_displacement".into()],
-    };
-    (s, target, magenta)
+    tasks::toy_vehicle::movement1(robot).unwrap()
 }
 
 #[test]

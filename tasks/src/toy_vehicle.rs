@@ -1,0 +1,77 @@
+//! The toy-vehicle scene of aros-facts.md (HUMP's 2016 V-REP layout converted to W, objects
+//! standing on the table top) and the paper's movement 1 in the layout known to be feasible.
+//!
+//! Objects are ellipsoids inscribed in their boxes and cylinders: a column of diameter 90 and
+//! height 340 is the ellipsoid of semi-axes (45, 45, 170). This is a choice of this project (the
+//! paper says only that obstacles are ellipsoids).
+
+use crate::problems::{ArmSetting, Obstacle, OtherArm, PoseTarget};
+use crate::PlanError;
+use robot_model::{Arm, Ellipsoid, Robot};
+
+/// Column semi-axes (mm): diameter 90, height 340 (aros-facts.md, scene table).
+pub const COLUMN: [f64; 3] = [45.0, 45.0, 170.0];
+
+/// The scene's objects: name, centre in W (mm), semi-axes (mm). Centres from aros-facts.md;
+/// heights put each object on the table top at `table_height`.
+pub fn objects(table_height: f64) -> Vec<(&'static str, Ellipsoid)> {
+    let t = table_height;
+    let on_table = |x: f64, y: f64, s: [f64; 3]| Ellipsoid::upright([x, y, t + s[2]], s);
+    vec![
+        ("blue_column", on_table(430.0, -620.0, COLUMN)),
+        ("green_column", on_table(880.0, 405.0, COLUMN)),
+        ("red_column", on_table(855.0, -595.0, COLUMN)),
+        ("magenta_column", on_table(725.0, 750.0, COLUMN)),
+        // nuts 100 x 87 x 40, wheels diameter 140 lying flat (40 thick), the base a 500 x 500
+        // x 30 plate.
+        ("nut1", on_table(650.0, -505.0, [50.0, 43.5, 20.0])),
+        ("nut2", on_table(775.0, 220.0, [50.0, 43.5, 20.0])),
+        ("wheel1", on_table(505.0, 545.0, [70.0, 70.0, 20.0])),
+        ("wheel2", on_table(905.0, -55.0, [70.0, 70.0, 20.0])),
+        ("base", on_table(550.0, 25.0, [250.0, 250.0, 15.0])),
+    ]
+}
+
+/// Movement 1: the left hand reaches for and grasps the magenta column from the side (x7 down
+/// its axis, the hand 60 mm below its centre: aros-facts.md, "a layout known to be feasible"),
+/// the right arm at home. Returns the arm's setting, the target pose and the column.
+pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Ellipsoid), PlanError> {
+    let left = robot.arm(Arm::Left).clone();
+    let right = robot.arm(Arm::Right);
+    let mut column = None;
+    let mut obstacles = Vec::new();
+    for (name, e) in objects(robot.table_height) {
+        if name == "magenta_column" {
+            column = Some(e);
+        } else {
+            obstacles.push(Obstacle {
+                name: name.to_string(),
+                shape: e,
+                exempt_carried: false,
+            });
+        }
+    }
+    let column = column.ok_or_else(|| PlanError::Setting {
+        field: "magenta_column".into(),
+        value: f64::NAN,
+    })?;
+    let theta9 = robot.hand.grip_theta_from_diameter(2.0 * COLUMN[0])?;
+    let target = PoseTarget {
+        x_tar: [column.centre[0], column.centre[1], column.centre[2] - 60.0],
+        z_tar: [0.0, 0.0, -1.0],
+        d_ho: robot.hand.d_ho(theta9),
+        hand: [0.0, theta9, theta9, theta9],
+    };
+    let setting = ArmSetting {
+        theta0: left.home(),
+        arm: left,
+        carried: None,
+        obstacles,
+        other: OtherArm {
+            spheres: right.sphere_centres(&right.home()).to_vec(),
+            radii: right.sphere_radii().to_vec(),
+        },
+        costs: vec!["joint_displacement".into()],
+    };
+    Ok((setting, target, column))
+}
