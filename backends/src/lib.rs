@@ -1,1 +1,106 @@
-//! Placeholder: filled by a later issue.
+//! Solver backends for [`nlp_core::Problem`]s behind one interface, [`Solver`]:
+//!
+//! | name | backend | takes | feature |
+//! |---|---|---|---|
+//! | `ipopt` | [`Ipopt`], exact Hessian | every problem | `ipopt` |
+//! | `ipopt-lbfgs` | [`Ipopt`], limited-memory Hessian | every problem | `ipopt` |
+//! | `slsqp` | [`Nlopt`] SLSQP | every problem (dense) | `nlopt` |
+//! | `mma`, `ccsaq` | [`Nlopt`] MMA / CCSAQ | no equality rows | `nlopt` |
+//! | `clarabel` | [`Clarabel`] | objective at most quadratic, every family linear | `clarabel` |
+//!
+//! All three features are on by default. A backend that is compiled out still exists: it is
+//! listed by [`all_solvers`], says how to enable it in [`Solver::available`], and its
+//! [`Solver::solve`] returns [`SolverError::NotAvailable`].
+//!
+//! Every solve ends with the model's own check ([`nlp_core::Problem::report`]) at the returned
+//! point: the [`SolveResult`] holds the recomputed objective and violations, and a solver's
+//! success at a point that the model finds infeasible becomes
+//! [`Status::ReportedSuccessButInfeasible`]. [`compare`] runs one problem on several solvers
+//! and prints a table.
+//!
+//! Progress goes to an [`Observer`], which can stop the solve.
+
+pub mod clarabel;
+mod compare;
+pub mod ipopt;
+pub mod nlopt;
+mod observer;
+// Unused only in a build with no backend at all.
+#[cfg_attr(not(any(has_ipopt, has_nlopt, feature = "clarabel")), allow(dead_code))]
+mod result;
+mod solver;
+pub mod status;
+
+pub use crate::clarabel::{Clarabel, ClarabelSettings};
+pub use compare::{compare, Comparison, ComparisonRow};
+pub use ipopt::{Hessian, Ipopt, IpoptSettings, IpoptSettingsBuilder, MuStrategy, OptionValue};
+pub use nlopt::{Algorithm, Nlopt, NloptSettings, NloptSettingsBuilder};
+pub use observer::{Iterate, NoObserver, Observer, Recorder};
+pub use result::{SolveResult, BOUNDS};
+pub use solver::{Availability, SettingsError, Solver, SolverError, Start, Unsupported};
+pub use status::Status;
+
+/// The names [`solver_by_name`] takes, in the order of [`all_solvers`] (then the extra NLopt
+/// algorithms).
+pub const SOLVER_NAMES: [&str; 6] = ["ipopt", "ipopt-lbfgs", "slsqp", "clarabel", "mma", "ccsaq"];
+
+/// Every backend with default settings, available or not: Ipopt with exact and with
+/// limited-memory Hessians, NLopt SLSQP and Clarabel.
+pub fn all_solvers() -> Vec<Box<dyn Solver>> {
+    SOLVER_NAMES[..4]
+        .iter()
+        .filter_map(|n| solver_by_name(n))
+        .collect()
+}
+
+/// A backend with default settings by name: `ipopt`, `ipopt-lbfgs`, `slsqp`, `mma`, `ccsaq`,
+/// `clarabel`. `None` for any other name. The solver may be unavailable in this build (see
+/// [`Solver::available`]).
+pub fn solver_by_name(name: &str) -> Option<Box<dyn Solver>> {
+    Some(match name {
+        "ipopt" => Box::new(Ipopt::default()),
+        "ipopt-lbfgs" => Box::new(Ipopt::lbfgs()),
+        "slsqp" => Box::new(Nlopt::new(Algorithm::Slsqp)),
+        "mma" => Box::new(Nlopt::new(Algorithm::Mma)),
+        "ccsaq" => Box::new(Nlopt::new(Algorithm::Ccsaq)),
+        "clarabel" => Box::new(Clarabel::default()),
+        _ => return None,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_name_resolves_to_a_solver_of_that_name() {
+        for name in SOLVER_NAMES {
+            let s = solver_by_name(name).expect("listed name");
+            assert_eq!(s.name(), name);
+        }
+        assert!(solver_by_name("cplex").is_none());
+        assert_eq!(all_solvers().len(), 4);
+    }
+
+    #[test]
+    fn availability_follows_the_features() {
+        for s in all_solvers() {
+            const ON: [(&str, bool); 4] = [
+                ("ipopt", cfg!(feature = "ipopt")),
+                ("ipopt-lbfgs", cfg!(feature = "ipopt")),
+                ("slsqp", cfg!(feature = "nlopt")),
+                ("clarabel", cfg!(feature = "clarabel")),
+            ];
+            let feature = ON.iter().any(|&(n, on)| n == s.name() && on);
+            match s.available() {
+                Availability::CompiledOut { how_to_enable } => {
+                    assert!(!feature, "{}", s.name());
+                    assert!(how_to_enable.contains("feature"), "{how_to_enable}");
+                }
+                Availability::Available | Availability::LibraryMissing { .. } => {
+                    assert!(feature, "{}", s.name())
+                }
+            }
+        }
+    }
+}

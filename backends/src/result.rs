@@ -1,0 +1,282 @@
+//! What a solve returns: [`SolveResult`], with the point rechecked by the model.
+
+use std::time::{Duration, Instant};
+
+use nlp_core::{EvalError, EvalStats, Multipliers, PointReport, Problem};
+
+use crate::Status;
+
+/// The outcome of a solve that ran.
+///
+/// The objective, the violations and the KKT residuals in [`SolveResult::report`] are recomputed
+/// by the model at [`SolveResult::x`]; they are not the solver's own numbers (Ipopt, for
+/// instance, reports its objective at a point with relaxed bounds).
+#[derive(Clone, Debug)]
+pub struct SolveResult {
+    /// The solver's name (`ipopt`, `ipopt-lbfgs`, `slsqp`, ...).
+    pub solver: String,
+    /// How the solve ended, after the model's recheck.
+    pub status: Status,
+    /// The solver's own status: its code and name, e.g. `0 Solve_Succeeded`.
+    pub native_status: String,
+    /// The returned point, length `n`.
+    pub x: Vec<f64>,
+    /// The model's report at `x` (objective, terms, violation per family, KKT residuals when
+    /// multipliers exist); `None` only when the model cannot evaluate `x` (the status is then
+    /// [`Status::EvaluationError`]).
+    pub report: Option<PointReport>,
+    /// Multipliers in Ipopt's sign convention (see [`nlp_core::Multipliers`]), where the solver
+    /// gives them: Ipopt always, Clarabel when it solved the problem, NLopt never.
+    pub multipliers: Option<Multipliers>,
+    /// Iterations, where the solver counts them (NLopt does not: see
+    /// [`SolveResult::evals`] for its evaluation counts).
+    pub iterations: Option<usize>,
+    /// Model evaluations made during this solve (the difference of
+    /// [`nlp_core::Problem::eval_stats`] before and after; it also counts evaluations made
+    /// concurrently by other threads on the same `Problem`).
+    pub evals: EvalStats,
+    /// Wall-clock time of the whole solve, setup included, the final report excluded.
+    pub time_total: Duration,
+    /// Time spent in model evaluations (from `evals`).
+    pub time_in_evaluations: Duration,
+    /// `time_total - time_in_evaluations`: the solver's own work.
+    pub time_in_solver: Duration,
+}
+
+impl SolveResult {
+    /// The model's objective at `x`, or NaN without a report.
+    pub fn objective(&self) -> f64 {
+        self.report.as_ref().map_or(f64::NAN, |r| r.objective)
+    }
+
+    /// The model's largest violation (constraints and bounds) at `x`, or NaN without a report.
+    pub fn max_violation(&self) -> f64 {
+        self.report.as_ref().map_or(f64::NAN, |r| r.max_violation)
+    }
+
+    /// The KKT residual from the model's report, where multipliers exist.
+    pub fn kkt_residual(&self) -> Option<f64> {
+        self.report.as_ref()?.kkt.as_ref().map(|k| k.residual)
+    }
+}
+
+/// What a backend hands to [`finish`]: its raw outcome, before the model's recheck.
+pub(crate) struct RawOutcome {
+    /// The native status mapped to a [`Status`].
+    pub status: Status,
+    /// Native code and name.
+    pub native_status: String,
+    /// The returned point.
+    pub x: Vec<f64>,
+    /// Multipliers, if any.
+    pub multipliers: Option<Multipliers>,
+    /// Iterations, if counted.
+    pub iterations: Option<usize>,
+    /// The first evaluation error seen during the solve, if any.
+    pub eval_error: Option<EvalError>,
+}
+
+/// Measures a solve: wall clock and evaluation counters at its start.
+pub(crate) struct SolveClock {
+    started: Instant,
+    stats: EvalStats,
+}
+
+impl SolveClock {
+    /// Starts the clock.
+    pub fn start(p: &Problem) -> Self {
+        SolveClock {
+            started: Instant::now(),
+            stats: p.eval_stats(),
+        }
+    }
+}
+
+/// The name used for bound violations when they are the worst.
+pub const BOUNDS: &str = "variable bounds";
+
+/// Turns a raw outcome into a [`SolveResult`]: stops the clock, recomputes the report at `x`,
+/// and decides the final status:
+///
+/// - the model cannot evaluate `x`: [`Status::EvaluationError`];
+/// - an evaluation failed during the solve and the solver did not succeed:
+///   [`Status::EvaluationError`] with that error;
+/// - the solver succeeded but the model's violation exceeds `feasibility_tol`:
+///   [`Status::ReportedSuccessButInfeasible`], naming the worst family;
+/// - otherwise the mapped native status.
+pub(crate) fn finish(
+    solver: &str,
+    p: &Problem,
+    clock: SolveClock,
+    raw: RawOutcome,
+    feasibility_tol: f64,
+) -> SolveResult {
+    let time_total = clock.started.elapsed();
+    let evals = p.eval_stats().since(&clock.stats);
+    let time_in_evaluations = Duration::from_nanos(
+        [evals.f, evals.grad, evals.g, evals.jac, evals.hess]
+            .iter()
+            .map(|c| c.nanos)
+            .sum(),
+    )
+    .min(time_total);
+    let (status, report) = match p.report(&raw.x, raw.multipliers.as_ref()) {
+        Err(error) => (eval_status(error), None),
+        Ok(report) => {
+            let status = match raw.eval_error {
+                Some(error) if !raw.status.is_success() => eval_status(error),
+                _ if raw.status.is_success() => {
+                    let (worst_family, violation) = worst(&report);
+                    if violation > feasibility_tol || violation.is_nan() {
+                        Status::ReportedSuccessButInfeasible {
+                            worst_family,
+                            violation,
+                        }
+                    } else {
+                        raw.status
+                    }
+                }
+                _ => raw.status,
+            };
+            (status, Some(report))
+        }
+    };
+    SolveResult {
+        solver: solver.to_string(),
+        status,
+        native_status: raw.native_status,
+        x: raw.x,
+        report,
+        multipliers: raw.multipliers,
+        iterations: raw.iterations,
+        evals,
+        time_total,
+        time_in_evaluations,
+        time_in_solver: time_total.saturating_sub(time_in_evaluations),
+    }
+}
+
+/// [`Status::EvaluationError`] for an error, naming its family.
+pub(crate) fn eval_status(error: EvalError) -> Status {
+    Status::EvaluationError {
+        family: error.family().unwrap_or("?").to_string(),
+        error,
+    }
+}
+
+/// The family (or [`BOUNDS`]) with the largest violation, and that violation; also covers a
+/// `max_violation` that the families do not explain.
+pub(crate) fn worst(report: &PointReport) -> (String, f64) {
+    let mut name = BOUNDS.to_string();
+    let mut value = report.bound_violation;
+    for fam in &report.families {
+        if fam.worst > value || fam.worst.is_nan() {
+            value = fam.worst;
+            name = fam.name.clone();
+        }
+    }
+    if report.max_violation > value {
+        value = report.max_violation;
+    }
+    (name, value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nlp_core::{Block, Class, IndexSet, Model, Scalar};
+
+    struct Lin;
+    impl Block for Lin {
+        fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+            out[0] = x[0];
+        }
+    }
+
+    /// min x over [0, 1] subject to the family `row`: x >= 0.5.
+    fn tiny() -> Problem {
+        let mut m = Model::new("tiny");
+        let x = m.variables("x", 1).bounds(0.0, 1.0).add().expect("vars");
+        m.objective("f", Lin)
+            .reads(&[x.all()])
+            .class(Class::Linear)
+            .add()
+            .expect("objective");
+        m.constraints("row", IndexSet::scalar(), Lin)
+            .reads(&[x.all()])
+            .class(Class::Linear)
+            .lower(0.5)
+            .add()
+            .expect("family");
+        m.compile().expect("compile")
+    }
+
+    fn outcome(status: Status, x: f64, eval_error: Option<EvalError>) -> RawOutcome {
+        RawOutcome {
+            status,
+            native_status: "test".into(),
+            x: vec![x],
+            multipliers: None,
+            iterations: None,
+            eval_error,
+        }
+    }
+
+    #[test]
+    fn success_at_an_infeasible_point_is_not_success() {
+        let p = tiny();
+        let run = |raw| finish("test", &p, SolveClock::start(&p), raw, 1e-6).status;
+        assert_eq!(run(outcome(Status::Optimal, 0.7, None)), Status::Optimal);
+        assert_eq!(
+            run(outcome(Status::Acceptable, 0.2, None)),
+            Status::ReportedSuccessButInfeasible {
+                worst_family: "row".into(),
+                violation: 0.3
+            }
+        );
+        match run(outcome(Status::Optimal, 1.5, None)) {
+            Status::ReportedSuccessButInfeasible { worst_family, .. } => {
+                assert_eq!(worst_family, BOUNDS)
+            }
+            other => panic!("{other}"),
+        }
+        // A failure stays a failure, whatever the point.
+        assert_eq!(
+            run(outcome(Status::MaxIterations, 0.2, None)),
+            Status::MaxIterations
+        );
+    }
+
+    #[test]
+    fn an_evaluation_error_explains_a_failure_but_not_a_success() {
+        let p = tiny();
+        let err = EvalError::Panicked {
+            family: "row".into(),
+            label: "row".into(),
+            message: "boom".into(),
+        };
+        let r = finish(
+            "test",
+            &p,
+            SolveClock::start(&p),
+            outcome(Status::Stopped, 0.7, Some(err.clone())),
+            1e-6,
+        );
+        assert_eq!(
+            r.status,
+            Status::EvaluationError {
+                family: "row".into(),
+                error: err.clone()
+            }
+        );
+        let r = finish(
+            "test",
+            &p,
+            SolveClock::start(&p),
+            outcome(Status::Optimal, 0.7, Some(err)),
+            1e-6,
+        );
+        assert_eq!(r.status, Status::Optimal);
+        assert!(r.report.is_some());
+    }
+}
