@@ -238,6 +238,21 @@ impl Problem {
         Ok(())
     }
 
+    fn unknown(name: &str) -> ModelError {
+        ModelError::UnknownName {
+            kind: "term or family",
+            name: name.to_string(),
+        }
+    }
+
+    fn wrong_type<B>(name: &str) -> ModelError {
+        ModelError::WrongType {
+            kind: "term or family",
+            name: name.to_string(),
+            expected: std::any::type_name::<B>(),
+        }
+    }
+
     /// Mutable access to the parameters of term or family `name`, whose block is of type `B`.
     /// Changing them does not change the structure.
     pub fn block_mut<B: Block>(&mut self, name: &str) -> Result<&mut B, ModelError> {
@@ -246,20 +261,11 @@ impl Problem {
             .iter_mut()
             .chain(self.families.iter_mut())
             .find(|c| c.entry.name == name)
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "term or family",
-                name: name.to_string(),
-            })?;
-        c.entry
-            .block
-            .as_any_mut()
-            .downcast_mut::<B>()
-            .ok_or_else(|| ModelError::WrongType {
-                kind: "term or family",
-                name: name.to_string(),
-                expected: std::any::type_name::<B>(),
-            })
+            .ok_or_else(|| Self::unknown(name))?;
+        let block = c.entry.block.as_any_mut().downcast_mut::<B>();
+        block.ok_or_else(|| Self::wrong_type::<B>(name))
     }
+
     /// Shared access to the parameters of term or family `name`.
     pub fn block<B: Block>(&self, name: &str) -> Result<&B, ModelError> {
         let c = self
@@ -267,19 +273,9 @@ impl Problem {
             .iter()
             .chain(self.families.iter())
             .find(|c| c.entry.name == name)
-            .ok_or_else(|| ModelError::UnknownName {
-                kind: "term or family",
-                name: name.to_string(),
-            })?;
-        c.entry
-            .block
-            .as_any()
-            .downcast_ref::<B>()
-            .ok_or_else(|| ModelError::WrongType {
-                kind: "term or family",
-                name: name.to_string(),
-                expected: std::any::type_name::<B>(),
-            })
+            .ok_or_else(|| Self::unknown(name))?;
+        let block = c.entry.block.as_any().downcast_ref::<B>();
+        block.ok_or_else(|| Self::wrong_type::<B>(name))
     }
 
     /// Counts and times of the evaluations since the problem was compiled.

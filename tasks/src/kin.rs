@@ -145,6 +145,16 @@ impl ArmKin {
         v
     }
 
+    /// The variables of posture `q`, moved into `[lo, hi]` where they are outside (a start
+    /// posture inside the joint limits but within the planner's margin of them).
+    pub fn start_within(&self, q: &[f64; N_JOINTS], lo: &[f64], hi: &[f64]) -> Vec<f64> {
+        let v = self.vars_of(q);
+        v.iter()
+            .zip(lo.iter().zip(hi))
+            .map(|(&v, (&l, &h))| v.clamp(l, h))
+            .collect()
+    }
+
     /// Lower and upper bounds of the variables.
     pub fn var_bounds(&self, margin: f64) -> (Vec<f64>, Vec<f64>) {
         let (lo, hi) = (self.model.lower(), self.model.upper());

@@ -322,12 +322,7 @@ pub fn final_posture(
     });
     let mut m = Model::new(name);
     let (lo, hi) = kin.var_bounds(settings.limit_margin);
-    let start: Vec<f64> = kin
-        .vars_of(&setting.theta0)
-        .iter()
-        .zip(lo.iter().zip(&hi))
-        .map(|(&v, (&l, &h))| v.clamp(l, h))
-        .collect();
+    let start = kin.start_within(&setting.theta0, &lo, &hi);
     let theta = m
         .variables("theta", 7)
         .lower(&lo)
@@ -414,12 +409,7 @@ pub fn bounce_posture(
     });
     let nv = kin.n_vars();
     let (lo, hi) = kin.var_bounds(settings.limit_margin);
-    let start: Vec<f64> = kin
-        .vars_of(&setting.theta0)
-        .iter()
-        .zip(lo.iter().zip(&hi))
-        .map(|(&v, (&l, &h))| v.clamp(l, h))
-        .collect();
+    let start = kin.start_within(&setting.theta0, &lo, &hi);
     let mut m = Model::new(name);
     let theta = m
         .variables("theta_b", nv)
