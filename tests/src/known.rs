@@ -1,0 +1,95 @@
+//! The (problem, solver) pairs that do not meet the suite's criteria with the suite's settings
+//! ([`crate::run::suite_solver`]), measured, with the reason. The suite checks that each still
+//! fails the same way, so that a fix (or a change of behaviour) is noticed and the entry
+//! removed.
+
+/// One known failure.
+#[derive(Clone, Copy, Debug)]
+pub struct KnownFailure {
+    /// The problem (`hs002`, ...).
+    pub problem: &'static str,
+    /// The solver (`ipopt`, `ipopt-lbfgs`, `slsqp`, `clarabel`).
+    pub solver: &'static str,
+    /// The status it ends with ([`backends::Status::short`]).
+    pub status: &'static str,
+    /// The objective it returns (the model's), as measured.
+    pub f: f64,
+    /// The model's largest violation at the returned point, as measured.
+    pub violation: f64,
+    /// Why.
+    pub reason: &'static str,
+}
+
+impl KnownFailure {
+    /// Whether a measured objective is the recorded one: within `1e-4 max(1, |f|)`, enough to
+    /// tell local minima apart and to survive round-off across library versions.
+    pub fn same_f(&self, f: f64) -> bool {
+        (f - self.f).abs() <= 1e-4 * self.f.abs().max(1.0)
+    }
+}
+
+/// Every known failure.
+pub const KNOWN_FAILURES: &[KnownFailure] = &[
+    KnownFailure {
+        problem: "hs002",
+        solver: "ipopt",
+        status: "optimal",
+        f: 4.941229317989,
+        violation: 0.0,
+        reason: "converges to the other local minimum (-1.2210262, 1.5) of Rosenbrock's function \
+                 on the bound x2 = 1.5; the published optimum is at x1 = 1.2243707",
+    },
+    KnownFailure {
+        problem: "hs002",
+        solver: "slsqp",
+        status: "optimal",
+        f: 4.941229317989,
+        violation: 0.0,
+        reason: "converges to the other local minimum (-1.2210262, 1.5), like Ipopt",
+    },
+    KnownFailure {
+        problem: "hs044",
+        solver: "ipopt",
+        status: "optimal",
+        f: -13.0,
+        violation: 2.0e-8,
+        reason: "the bilinear objective is nonconvex: converges to the local minimum \
+                 (3, 0, 4, 0) with f = -13 instead of (0, 3, 0, 4) with f = -15",
+    },
+    KnownFailure {
+        problem: "hs044",
+        solver: "clarabel",
+        status: "numerical-trouble",
+        f: -2.783728712012,
+        violation: 8.0e-2,
+        reason: "Clarabel needs a convex objective, but `supports` accepts this indefinite QP \
+                 (it checks only the declared classes); the solve stops after one iteration \
+                 with InsufficientProgress",
+    },
+    KnownFailure {
+        problem: "hs061",
+        solver: "slsqp",
+        status: "numerical-trouble",
+        f: 0.0,
+        violation: 11.0,
+        reason: "at the start point (0, 0, 0) both constraint gradients are multiples of e1 \
+                 (rank-deficient Jacobian): SLSQP stops at once with NLOPT_ROUNDOFF_LIMITED",
+    },
+    KnownFailure {
+        problem: "hs073",
+        solver: "slsqp",
+        status: "numerical-trouble",
+        f: 29.89434221283,
+        violation: 8.76e-5,
+        reason: "stops after 4 evaluations with NLOPT_ROUNDOFF_LIMITED at a point 1.2e-6 \
+                 (relative) from the optimum that violates the chance constraint by 8.8e-5 \
+                 (with default and with tightened tolerances alike)",
+    },
+];
+
+/// The known failure of `solver` on `problem`, if listed.
+pub fn known_failure(problem: &str, solver: &str) -> Option<&'static KnownFailure> {
+    KNOWN_FAILURES
+        .iter()
+        .find(|k| k.problem == problem && k.solver == solver)
+}
