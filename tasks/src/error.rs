@@ -40,6 +40,71 @@ pub enum PlanError {
     /// The grip cannot be formed.
     #[error(transparent)]
     Grip(#[from] robot_model::GripError),
+    /// A carried object's spheres cannot be made.
+    #[error(transparent)]
+    Object(#[from] robot_model::ObjectError),
+    /// The solver could not run on a problem.
+    #[error("problem `{problem}`: the solver could not run: {message}")]
+    Solver {
+        /// The problem.
+        problem: String,
+        /// Why.
+        message: String,
+    },
+    /// A problem was not solved: the target may be out of reach.
+    #[error("problem `{problem}` was not solved ({status}); at the best point found, the worst violated row is {family} by {violation:.3e}")]
+    Unsolved {
+        /// The problem.
+        problem: String,
+        /// How the solve ended.
+        status: String,
+        /// The worst violated row (or family).
+        family: String,
+        /// By how much.
+        violation: f64,
+    },
+    /// An object without a diameter was to be grasped.
+    #[error("object `{object}` is not a cylinder and cannot be grasped")]
+    NotGraspable {
+        /// The object.
+        object: String,
+    },
+    /// A movement names an object that does not exist.
+    #[error("movement {movement}: unknown object `{object}`")]
+    UnknownObject {
+        /// 1-based movement.
+        movement: usize,
+        /// The name.
+        object: String,
+    },
+    /// A movement carries an object the arm does not hold.
+    #[error("movement {movement}: the {arm} hand does not hold `{object}`")]
+    NotHeld {
+        /// 1-based movement.
+        movement: usize,
+        /// The object.
+        object: String,
+        /// The arm.
+        arm: &'static str,
+    },
+    /// Returning home would drop an object nobody else holds.
+    #[error("movement {movement}: the {arm} hand would drop `{object}` (no other hand holds it)")]
+    WouldDrop {
+        /// 1-based movement.
+        movement: usize,
+        /// The object.
+        object: String,
+        /// The arm.
+        arm: &'static str,
+    },
+    /// The start postures are not acceptable.
+    #[error("start posture of the {arm} arm: {message}")]
+    StartPosture {
+        /// The arm.
+        arm: &'static str,
+        /// What is wrong.
+        message: String,
+    },
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] nlp_core::ModelError),

@@ -2,11 +2,19 @@
 //! problem Pa and the bounce posture problem Pb of each movement, written in the modelling
 //! language of `nlp-core` over the robot model of `robot-model`, solved by the `backends`.
 
+pub mod check;
 pub mod costs;
 mod error;
 pub mod families;
+pub mod humanlike;
+pub mod io;
 pub mod kin;
+pub mod plan;
+pub mod plots;
 pub mod problems;
+pub mod scenario;
+pub mod sequence;
+pub mod solver_setup;
 pub mod toy_vehicle;
 pub mod trajectory;
 

@@ -90,12 +90,58 @@ impl PlannerSettings {
         }
         Ok(())
     }
+}
 
-    fn target_clearance_at(&self, tau: f64) -> Option<f64> {
-        self.target_clearance
+/// The clearance rows of eq. (14) between the moving arm and one object: the object being
+/// grasped (rows while the hand approaches it) or the object just released (rows once the hand
+/// has left it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetClearance {
+    /// The object.
+    pub shape: Ellipsoid,
+    /// `(tau_from, tau_to, clearance mm)`: contiguous pieces; no row outside them.
+    pub pieces: Vec<(f64, f64, f64)>,
+}
+
+impl TargetClearance {
+    /// For a grasp: the settings' schedule from tau = 0 (eq. 14, as the paper applies it while
+    /// the hand approaches).
+    pub fn grasp(shape: Ellipsoid, settings: &PlannerSettings) -> Self {
+        let mut from = 0.0;
+        let pieces = settings
+            .target_clearance
             .iter()
-            .find(|(t, _)| tau <= *t + 1e-12)
-            .map(|&(_, c)| c)
+            .map(|&(to, c)| {
+                let p = (from, to, c);
+                from = to;
+                p
+            })
+            .collect();
+        Self { shape, pieces }
+    }
+
+    /// For a release: the grasp schedule mirrored in time (no row while the fingers open, the
+    /// clearance once they have left).
+    pub fn release(shape: Ellipsoid, settings: &PlannerSettings) -> Self {
+        let g = Self::grasp(shape, settings);
+        let pieces = g
+            .pieces
+            .iter()
+            .rev()
+            .map(|&(a, b, c)| (1.0 - b, 1.0 - a, c))
+            .collect();
+        Self {
+            shape: g.shape,
+            pieces,
+        }
+    }
+
+    /// The clearance at `tau`, if a row applies there.
+    pub fn at(&self, tau: f64) -> Option<f64> {
+        self.pieces
+            .iter()
+            .find(|(a, b, _)| tau >= *a - 1e-12 && tau <= *b + 1e-12)
+            .map(|&(_, _, c)| c)
     }
 }
 
@@ -381,15 +427,16 @@ pub fn final_posture(
 }
 
 /// Pb: the bounce posture that makes the movement from `theta0` to `thetaf` free of collisions
-/// at every sample, closest to the start posture. `grasped` is the object being grasped, for
-/// the clearance rows of eq. (14); `free_hand` gives the hand joints a bounce posture (n_j = 9).
+/// at every sample, closest to the start posture. `target` gives the clearance rows of eq. (14)
+/// (the object being grasped or released); `free_hand` gives the hand joints a bounce posture
+/// (n_j = 9).
 pub fn bounce_posture(
     name: &str,
     robot: &Robot,
     setting: &ArmSetting,
     thetaf: &[f64; N_JOINTS],
     free_hand: bool,
-    grasped: Option<&Ellipsoid>,
+    target: Option<&TargetClearance>,
     settings: &PlannerSettings,
 ) -> Result<Model, PlanError> {
     settings.validate()?;
@@ -454,22 +501,17 @@ pub fn bounce_posture(
         IndexSet::range("i", 1..=n_t),
         theta.all(),
     )?;
-    if let Some(obj) = grasped {
-        let clearance: Vec<f64> = taus
-            .iter()
-            .map(|&t| settings.target_clearance_at(t).unwrap_or(0.0))
-            .collect();
-        let last = (1..=n_t)
-            .filter(|&i| settings.target_clearance_at(taus[i]).is_some())
-            .max();
-        if let Some(last) = last {
+    if let Some(tc) = target {
+        let clearance: Vec<f64> = taus.iter().map(|&t| tc.at(t).unwrap_or(0.0)).collect();
+        let steps: Vec<usize> = (1..=n_t).filter(|&i| tc.at(taus[i]).is_some()).collect();
+        if let (Some(&first), Some(&last)) = (steps.first(), steps.last()) {
             let spheres = sphere_set(&kin);
             m.constraints(
                 "target_clearance",
-                IndexSet::range("i", 1..=last).times_named("k", &names(&spheres)),
+                IndexSet::range("i", first..=last).times_named("k", &names(&spheres)),
                 TargetRows {
                     kin: kin.clone(),
-                    target: obj.prepared(),
+                    target: tc.shape.prepared(),
                     clearance,
                 },
             )

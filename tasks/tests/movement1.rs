@@ -5,7 +5,9 @@
 use backends::{solver_by_name, NoObserver, Start, Status};
 use robot_model::{Ellipsoid, Robot};
 use tasks::families::PoseMode;
-use tasks::problems::{bounce_posture, final_posture, ArmSetting, PlannerSettings, PoseTarget};
+use tasks::problems::{
+    bounce_posture, final_posture, ArmSetting, PlannerSettings, PoseTarget, TargetClearance,
+};
 
 fn setting(robot: &Robot) -> (ArmSetting, PoseTarget, Ellipsoid) {
     tasks::toy_vehicle::movement1(robot).unwrap()
@@ -52,10 +54,18 @@ fn p1b_is_feasible_with_the_target_clearance_active() {
     let mut thetaf = s.theta0;
     thetaf[..7].copy_from_slice(&ra.x);
     thetaf[7..].copy_from_slice(&target.hand);
-    let pb = bounce_posture("P1b", &robot, &s, &thetaf, true, Some(&magenta), &settings)
-        .unwrap()
-        .compile()
-        .unwrap();
+    let pb = bounce_posture(
+        "P1b",
+        &robot,
+        &s,
+        &thetaf,
+        true,
+        Some(&TargetClearance::grasp(magenta.clone(), &settings)),
+        &settings,
+    )
+    .unwrap()
+    .compile()
+    .unwrap();
     assert_eq!(pb.n(), 9);
     let rb = ipopt.solve(&pb, &Start::of(&pb), &mut NoObserver).unwrap();
     assert_eq!(rb.status, Status::Optimal, "{}", rb.native_status);

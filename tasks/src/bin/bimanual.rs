@@ -1,13 +1,14 @@
-//! The `bimanual` command line. This version plans the paper's movement 1 (final and bounce
-//! posture of the left arm reaching for the magenta column) and lists the solver backends; the
-//! scenario-driven `plan`, `compare`, `regress` and `check` commands are the next step.
+//! The `bimanual` command line: plan a scenario, compare solvers, keep regression records of
+//! optima, check a plan on its own.
 
-use anyhow::{bail, Context, Result};
-use backends::{all_solvers, solver_by_name, NoObserver, Start};
-use clap::{Parser, Subcommand, ValueEnum};
-use robot_model::Robot;
-use tasks::families::PoseMode;
-use tasks::problems::{bounce_posture, final_posture, PlannerSettings};
+use anyhow::{Context, Result};
+use backends::all_solvers;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use tasks::plan::ProblemOut;
+use tasks::scenario::Scenario;
+use tasks::sequence::{plan, Progress};
+use tasks::solver_setup::build_solver;
 
 #[derive(Parser)]
 #[command(
@@ -19,30 +20,49 @@ struct Cli {
     command: Command,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum Pose {
-    /// True equalities (the default).
-    Equality,
-    /// The paper's squared norms with delta.
-    Squared,
-}
-
 #[derive(Subcommand)]
 enum Command {
-    /// Plan movement 1 of the toy-vehicle task (P1a then P1b) and print the table.
-    Movement1 {
-        /// Solver: ipopt, ipopt-lbfgs, slsqp.
-        #[arg(long, default_value = "ipopt")]
-        solver: String,
-        /// Number of time steps N_T of the bounce problem.
-        #[arg(long, default_value_t = 20)]
-        n_t: usize,
-        /// How the pose rows are written.
-        #[arg(long, value_enum, default_value_t = Pose::Equality)]
-        pose: Pose,
+    /// Plan a scenario's sequence, print the table, write plan.json and the plots.
+    Plan {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Solver, overriding the scenario's: ipopt, ipopt-lbfgs, slsqp.
+        #[arg(long)]
+        solver: Option<String>,
+        /// Output folder for plan.json and the plots.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print the time spent in the solver and in model evaluations per problem.
+        #[arg(long)]
+        timings: bool,
     },
     /// List the solver backends and whether this build has them.
     Solvers,
+}
+
+/// Prints each problem as it is solved, on stderr.
+struct Printer {
+    timings: bool,
+}
+
+impl Progress for Printer {
+    fn start(&mut self, problem: &str, n: usize, m: usize) {
+        eprintln!("solving {problem} ({n} variables, {m} rows) ...");
+    }
+    fn done(&mut self, r: &ProblemOut) {
+        if self.timings {
+            eprintln!(
+                "  {}: {} in {:.3} s ({:.3} s in evaluations, {:.3} s in the solver)",
+                r.name,
+                r.status,
+                r.time_s,
+                r.time_eval_s,
+                r.time_s - r.time_eval_s
+            );
+        } else {
+            eprintln!("  {}: {} in {:.3} s", r.name, r.status, r.time_s);
+        }
+    }
 }
 
 fn main() {
@@ -60,67 +80,50 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Movement1 { solver, n_t, pose } => movement1(&solver, n_t, pose),
+        Command::Plan {
+            scenario,
+            solver,
+            out,
+            timings,
+        } => plan_cmd(&scenario, solver.as_deref(), &out, timings),
     }
 }
 
-fn movement1(solver: &str, n_t: usize, pose: Pose) -> Result<()> {
-    let s = solver_by_name(solver)
-        .with_context(|| format!("unknown solver `{solver}` (try `bimanual solvers`)"))?;
+fn plan_cmd(
+    path: &std::path::Path,
+    solver: Option<&str>,
+    out: &std::path::Path,
+    timings: bool,
+) -> Result<()> {
+    let sc = Scenario::from_file(path)?;
+    let s = build_solver(&sc.solver, solver)?;
     if !s.available().is_available() {
-        bail!("solver `{solver}`: {}", s.available());
+        anyhow::bail!("solver `{}`: {}", s.name(), s.available());
     }
-    let robot = Robot::aros();
-    let settings = PlannerSettings {
-        n_t,
-        pose_mode: match pose {
-            Pose::Equality => PoseMode::Equality,
-            Pose::Squared => PoseMode::Squared,
-        },
-        ..PlannerSettings::default()
-    };
-    let (setting, target, column) = tasks::toy_vehicle::movement1(&robot)?;
+    let p = plan(&sc, s.as_ref(), &mut Printer { timings })?;
     println!(
-        "{:<6} {:>4} {:>6} {:>14} {:<22} {:>6} {:>9} {:>11}",
+        "{:<8} {:>4} {:>6} {:>13} {:<10} {:>6} {:>9} {:>10}",
         "problem", "N", "M", "objective", "status", "iter", "time_s", "max_viol"
     );
-    let pa = final_posture("P1a", &robot, &setting, &target, &settings)?.compile()?;
-    let ra = s.solve(&pa, &Start::of(&pa), &mut NoObserver)?;
-    row("P1a", &pa, &ra);
-    if !ra.status.is_success() {
-        bail!("P1a did not solve: {}", ra.status);
+    for m in &p.movements {
+        for r in &m.problems {
+            println!(
+                "{:<8} {:>4} {:>6} {:>13.8} {:<10} {:>6} {:>9.3} {:>10.2e}",
+                r.name,
+                r.n,
+                r.m,
+                r.objective,
+                r.status,
+                r.iterations.map_or("-".into(), |i| i.to_string()),
+                r.time_s,
+                r.max_violation
+            );
+        }
     }
-    let mut thetaf = setting.theta0;
-    thetaf[..7].copy_from_slice(&ra.x);
-    thetaf[7..].copy_from_slice(&target.hand);
-    let pb = bounce_posture(
-        "P1b",
-        &robot,
-        &setting,
-        &thetaf,
-        true,
-        Some(&column),
-        &settings,
-    )?
-    .compile()?;
-    let rb = s.solve(&pb, &Start::of(&pb), &mut NoObserver)?;
-    row("P1b", &pb, &rb);
-    if !rb.status.is_success() {
-        bail!("P1b did not solve: {}", rb.status);
-    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let file = out.join("plan.json");
+    tasks::io::write_json_atomic(&file, &p)
+        .with_context(|| format!("cannot write {}", file.display()))?;
+    println!("wrote {}", file.display());
     Ok(())
-}
-
-fn row(name: &str, p: &nlp_core::Problem, r: &backends::SolveResult) {
-    println!(
-        "{:<7} {:>4} {:>6} {:>14.8} {:<22} {:>6} {:>9.3} {:>11.2e}",
-        name,
-        p.n(),
-        p.m(),
-        r.objective(),
-        r.status.to_string(),
-        r.iterations.map_or("-".to_string(), |i| i.to_string()),
-        r.time_total.as_secs_f64(),
-        r.max_violation()
-    );
 }

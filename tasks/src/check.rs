@@ -1,0 +1,754 @@
+//! Checking a plan on its own ([`check_plan`]): every segment is resampled at [`REFINE`] times
+//! the planner's time resolution (`REFINE * n_t` steps per segment, from the segment's own
+//! `theta0`, `thetaf`, `thetab`, `td`, `tb`) and checked with exact geometry:
+//!
+//! * joint limits of both arms (arm and hand joints) within [`JOINT_TOLERANCE`] rad;
+//! * each segment with a target ends with the grasp point `H + d_HO z7` within
+//!   [`POSITION_TOLERANCE`] mm of `x_tar` and `x7` within [`ORIENTATION_TOLERANCE_DEG`] degrees
+//!   of `z_tar`;
+//! * no collision, [`PENETRATION_TOLERANCE`] mm allowed: every sphere of the moving arm and of
+//!   what it carries (frame 7 applied to `carried.local_centres`) against the torso (exact
+//!   distance to the elliptic cylinder's boundary in the xy-plane, minus the radius), the table
+//!   (`z - r - h_table`, with the plan's `table_height`), every object of `movement.scene`
+//!   ([`robot_model::Ellipsoid::exact_clearance`]) and the idle arm's spheres at `idle_posture`
+//!   with `idle_carried` (sphere against sphere).
+//!
+//! Exemptions (`movement.exempt`): a `grasped` object is not an obstacle of any sphere in the
+//! final part of the movement where the fingers close on it (normalised time of the last segment
+//! above [`GRASP_TAU`]) and is checked before; a `carried` object is never an obstacle; a
+//! `support` object is not an obstacle of the carried object's spheres (the arm's spheres are
+//! checked against it).
+//!
+//! Collisions between samples of the planner's grid are reported as they are found: the planner
+//! constrains only its samples (aros-facts.md, "Sampled time lets collisions through").
+
+use crate::kin::SPHERE_NAMES;
+use crate::plan::{CarriedOut, MovementOut, Plan, SegmentOut};
+use crate::trajectory::{bounce, direct, joint_at};
+use robot_model::distance::point_ellipsoid;
+use robot_model::{Arm, Ellipsoid, Robot, Torso, N_JOINTS};
+use serde::Serialize;
+use std::fmt;
+
+/// Refinement of the planner's time resolution: a segment is checked at `REFINE * n_t` steps.
+pub const REFINE: usize = 10;
+/// Tolerance on the joint limits (rad).
+pub const JOINT_TOLERANCE: f64 = 1e-9;
+/// Tolerance on the grasp point's distance from `x_tar` (mm).
+pub const POSITION_TOLERANCE: f64 = 1.0;
+/// Tolerance on the angle between `x7` and `z_tar` (degrees).
+pub const ORIENTATION_TOLERANCE_DEG: f64 = 2.0;
+/// A clearance below `-PENETRATION_TOLERANCE` (mm) is a collision.
+pub const PENETRATION_TOLERANCE: f64 = 1e-6;
+/// A grasped object is exempt where the last segment's normalised time exceeds this.
+pub const GRASP_TAU: f64 = 0.8;
+
+/// A plan that cannot be checked: the field at fault and what is wrong with it, e.g.
+/// `movements[2].segments[0].thetaf has 9 values, expected 11`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{field} {problem}")]
+pub struct MalformedPlan {
+    /// The field's path in the plan, e.g. `movements[2].segments[0].thetaf`.
+    pub field: String,
+    /// What is wrong.
+    pub problem: String,
+}
+
+fn bad(field: impl Into<String>, problem: impl Into<String>) -> MalformedPlan {
+    MalformedPlan {
+        field: field.into(),
+        problem: problem.into(),
+    }
+}
+
+fn finite(field: &str, x: f64) -> Result<f64, MalformedPlan> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(bad(field, format!("is {x}, expected a finite number")))
+    }
+}
+
+fn finite3(field: &str, v: [f64; 3]) -> Result<[f64; 3], MalformedPlan> {
+    for (i, &x) in v.iter().enumerate() {
+        finite(&format!("{field}[{i}]"), x)?;
+    }
+    Ok(v)
+}
+
+fn posture(field: &str, v: &[f64]) -> Result<[f64; N_JOINTS], MalformedPlan> {
+    if v.len() != N_JOINTS {
+        return Err(bad(
+            field,
+            format!("has {} values, expected {N_JOINTS}", v.len()),
+        ));
+    }
+    let mut q = [0.0; N_JOINTS];
+    for (i, &x) in v.iter().enumerate() {
+        q[i] = finite(&format!("{field}[{i}]"), x)?;
+    }
+    Ok(q)
+}
+
+/// A validated target pose.
+#[derive(Clone, Debug)]
+pub(crate) struct Target {
+    pub x_tar: [f64; 3],
+    /// Unit.
+    pub z_tar: [f64; 3],
+    pub d_ho: f64,
+}
+
+/// A validated segment.
+#[derive(Clone, Debug)]
+pub(crate) struct Seg {
+    pub t_start: f64,
+    pub td: f64,
+    pub tb: f64,
+    pub theta0: [f64; N_JOINTS],
+    pub thetaf: [f64; N_JOINTS],
+    pub thetab: Option<[f64; N_JOINTS]>,
+    pub target: Option<Target>,
+}
+
+impl Seg {
+    fn parse(f: &str, s: &SegmentOut) -> Result<Self, MalformedPlan> {
+        let td = finite(&format!("{f}.td"), s.td)?;
+        if td <= 0.0 {
+            return Err(bad(format!("{f}.td"), format!("is {td}, expected > 0")));
+        }
+        let tb = finite(&format!("{f}.tb"), s.tb)?;
+        if !(tb > 0.0 && tb < 1.0) {
+            return Err(bad(
+                format!("{f}.tb"),
+                format!("is {tb}, expected in (0, 1)"),
+            ));
+        }
+        let target = match &s.target {
+            None => None,
+            Some(t) => {
+                let z = finite3(&format!("{f}.target.z_tar"), t.z_tar)?;
+                let n = (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]).sqrt();
+                if n < 1e-12 {
+                    return Err(bad(format!("{f}.target.z_tar"), "is the zero vector"));
+                }
+                Some(Target {
+                    x_tar: finite3(&format!("{f}.target.x_tar"), t.x_tar)?,
+                    z_tar: [z[0] / n, z[1] / n, z[2] / n],
+                    d_ho: finite(&format!("{f}.target.d_ho"), t.d_ho)?,
+                })
+            }
+        };
+        Ok(Self {
+            t_start: finite(&format!("{f}.t_start"), s.t_start)?,
+            td,
+            tb,
+            theta0: posture(&format!("{f}.theta0"), &s.theta0)?,
+            thetaf: posture(&format!("{f}.thetaf"), &s.thetaf)?,
+            thetab: match &s.thetab {
+                Some(b) => Some(posture(&format!("{f}.thetab"), b)?),
+                None => None,
+            },
+            target,
+        })
+    }
+
+    /// The posture at normalised time `tau` (eqs. 3 to 5).
+    pub fn posture(&self, tau: f64) -> [f64; N_JOINTS] {
+        let g = direct(tau);
+        let (b, thetab) = match &self.thetab {
+            Some(b) => (bounce(tau, self.tb), *b),
+            None => (0.0, self.theta0),
+        };
+        std::array::from_fn(|j| joint_at(self.theta0[j], self.thetaf[j], thetab[j], g, b))
+    }
+}
+
+/// A validated carried object.
+#[derive(Clone, Debug)]
+pub(crate) struct Carried {
+    pub name: String,
+    pub local: Vec<[f64; 3]>,
+    pub radius: f64,
+}
+
+fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, MalformedPlan> {
+    if c.arm != arm {
+        return Err(bad(
+            format!("{f}.arm"),
+            format!("is `{}`, expected `{arm}`", c.arm),
+        ));
+    }
+    let radius = finite(&format!("{f}.radius"), c.radius)?;
+    if radius < 0.0 {
+        return Err(bad(
+            format!("{f}.radius"),
+            format!("is {radius}, expected >= 0"),
+        ));
+    }
+    let mut local = Vec::with_capacity(c.local_centres.len());
+    for (i, p) in c.local_centres.iter().enumerate() {
+        local.push(finite3(&format!("{f}.local_centres[{i}]"), *p)?);
+    }
+    Ok(Carried {
+        name: c.object.clone(),
+        local,
+        radius,
+    })
+}
+
+fn parse_arm(f: &str, s: &str) -> Result<Arm, MalformedPlan> {
+    match s {
+        "left" => Ok(Arm::Left),
+        "right" => Ok(Arm::Right),
+        other => Err(bad(f, format!("is `{other}`, expected `left` or `right`"))),
+    }
+}
+
+/// A validated movement.
+#[derive(Clone, Debug)]
+pub(crate) struct Mov {
+    pub index: usize,
+    pub name: String,
+    pub arm: Arm,
+    pub idle: [f64; N_JOINTS],
+    pub segs: Vec<Seg>,
+    pub carried: Option<Carried>,
+    pub idle_carried: Option<Carried>,
+    /// Scene objects with their exemption (`grasped`, `support`) if any; `carried` ones are
+    /// left out.
+    pub scene: Vec<(String, Ellipsoid, Option<String>)>,
+}
+
+impl Mov {
+    /// Validates movement `k` (0-based position in the plan).
+    pub fn parse(k: usize, m: &MovementOut) -> Result<Self, MalformedPlan> {
+        let f = format!("movements[{k}]");
+        let arm = parse_arm(&format!("{f}.arm"), &m.arm)?;
+        let other = match arm {
+            Arm::Left => "right",
+            Arm::Right => "left",
+        };
+        if m.segments.is_empty() {
+            return Err(bad(format!("{f}.segments"), "is empty"));
+        }
+        let mut segs = Vec::with_capacity(m.segments.len());
+        for (s, seg) in m.segments.iter().enumerate() {
+            let seg = Seg::parse(&format!("{f}.segments[{s}]"), seg)?;
+            if let Some(prev) = segs.last() {
+                let prev: &Seg = prev;
+                if seg.t_start < prev.t_start {
+                    return Err(bad(
+                        format!("{f}.segments[{s}].t_start"),
+                        "is before the previous segment's",
+                    ));
+                }
+            }
+            segs.push(seg);
+        }
+        for (e, (name, reason)) in m.exempt.iter().enumerate() {
+            if !matches!(reason.as_str(), "grasped" | "carried" | "support") {
+                return Err(bad(
+                    format!("{f}.exempt[{e}]"),
+                    format!("has the reason `{reason}` of `{name}`, expected `grasped`, `carried` or `support`"),
+                ));
+            }
+        }
+        let mut scene = Vec::new();
+        for (o, obj) in m.scene.iter().enumerate() {
+            let g = format!("{f}.scene[{o}]");
+            let centre = finite3(&format!("{g}.centre"), obj.centre)?;
+            let semi = finite3(&format!("{g}.semi_axes"), obj.semi_axes)?;
+            if semi.iter().any(|&s| s <= 0.0) {
+                return Err(bad(format!("{g}.semi_axes"), "has a value <= 0"));
+            }
+            let euler = finite3(&format!("{g}.euler"), obj.euler)?;
+            let reason = m
+                .exempt
+                .iter()
+                .find(|(n, _)| *n == obj.name)
+                .map(|(_, r)| r.clone());
+            if reason.as_deref() == Some("carried") {
+                continue;
+            }
+            let shape = Ellipsoid {
+                centre,
+                semi_axes: semi,
+                euler,
+            };
+            scene.push((obj.name.clone(), shape, reason));
+        }
+        Ok(Self {
+            index: m.index,
+            name: m.name.clone(),
+            arm,
+            idle: posture(&format!("{f}.idle_posture"), &m.idle_posture)?,
+            segs,
+            carried: match &m.carried {
+                Some(c) => Some(parse_carried(&format!("{f}.carried"), c, &m.arm)?),
+                None => None,
+            },
+            idle_carried: match &m.idle_carried {
+                Some(c) => Some(parse_carried(&format!("{f}.idle_carried"), c, other)?),
+                None => None,
+            },
+            scene,
+        })
+    }
+
+    /// Start time and duration of the movement (s).
+    pub fn span(&self) -> (f64, f64) {
+        let t0 = self.segs[0].t_start;
+        let t1 = self
+            .segs
+            .iter()
+            .map(|s| s.t_start + s.td)
+            .fold(f64::NEG_INFINITY, f64::max);
+        (t0, t1 - t0)
+    }
+
+    /// The moving arm's posture at time `t` (s): the last segment started by `t`, its
+    /// normalised time clamped to [0, 1].
+    pub fn posture_at(&self, t: f64) -> [f64; N_JOINTS] {
+        let seg = self
+            .segs
+            .iter()
+            .rev()
+            .find(|s| s.t_start <= t + 1e-12)
+            .unwrap_or(&self.segs[0]);
+        seg.posture(((t - seg.t_start) / seg.td).clamp(0.0, 1.0))
+    }
+}
+
+/// Validates the whole plan (schema aside) and returns its movements.
+pub(crate) fn parse_plan(plan: &Plan) -> Result<Vec<Mov>, MalformedPlan> {
+    finite("table_height", plan.table_height)?;
+    if plan.settings.n_t == 0 || plan.settings.n_t > 100_000 {
+        return Err(bad(
+            "settings.n_t",
+            format!("is {}, expected 1 to 100000", plan.settings.n_t),
+        ));
+    }
+    plan.movements
+        .iter()
+        .enumerate()
+        .map(|(k, m)| Mov::parse(k, m))
+        .collect()
+}
+
+/// Signed clearance of a sphere from the torso's elliptic cylinder (mm): the exact distance in
+/// the xy-plane from the centre to the ellipse (the root-find of
+/// [`robot_model::distance::point_ellipsoid`] on the cross-section), minus the radius.
+pub fn torso_clearance(torso: &Torso, p: [f64; 3], radius: f64) -> f64 {
+    let [sx, sy] = torso.semi_axes;
+    // A third axis far longer than the others with a zero third coordinate: the root-find then
+    // works on the ellipse of the cross-section only.
+    let y = [p[0] - torso.centre[0], p[1] - torso.centre[1], 0.0];
+    point_ellipsoid([sx, sy, 1e12], y).signed_distance - radius
+}
+
+/// What a violation is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum ViolationKind {
+    /// A joint beyond its limit; amount in rad.
+    JointLimit,
+    /// The grasp point off the target; amount: the distance (mm).
+    TargetPosition,
+    /// `x7` off `z_tar`; amount: the angle (degrees).
+    TargetOrientation,
+    /// Two bodies overlapping; amount: the penetration depth (mm).
+    Collision,
+}
+
+impl ViolationKind {
+    /// Unit of the amount.
+    pub fn unit(self) -> &'static str {
+        match self {
+            ViolationKind::JointLimit => "rad",
+            ViolationKind::TargetOrientation => "deg",
+            _ => "mm",
+        }
+    }
+}
+
+/// One violation, aggregated over the samples where it occurs: the worst one is kept.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// The movement's `index` in the plan.
+    pub movement: usize,
+    /// Time of the worst sample within the movement (s).
+    pub time: f64,
+    /// What kind.
+    pub kind: ViolationKind,
+    /// What is violated, e.g. ``sphere `left.wrist` into `blue_column` ``.
+    pub what: String,
+    /// By how much, at the worst sample, in [`ViolationKind::unit`].
+    pub amount: f64,
+    /// Number of samples where it occurs.
+    pub samples: usize,
+}
+
+/// The smallest clearance of a movement and where it is.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MinClearance {
+    /// Clearance (mm), negative for a penetration.
+    pub clearance: f64,
+    /// Time within the movement (s).
+    pub time: f64,
+    /// The sphere, e.g. `left.f1_tip` or `magenta_column#3` (a carried object's).
+    pub sphere: String,
+    /// The obstacle: `torso`, `table`, a scene object, or an idle arm sphere (`right.elbow`).
+    pub obstacle: String,
+}
+
+/// The result of one movement.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MovementCheck {
+    /// The movement's `index`.
+    pub index: usize,
+    /// Its name.
+    pub name: String,
+    /// The moving arm.
+    pub arm: String,
+    /// Samples checked.
+    pub samples: usize,
+    /// The smallest clearance over all non-exempt pairs.
+    pub min_clearance: Option<MinClearance>,
+    /// The largest grasp point error over the segments with a target (mm).
+    pub position_error: Option<f64>,
+    /// The largest angle between `x7` and `z_tar` (degrees).
+    pub orientation_error_deg: Option<f64>,
+    /// The smallest distance of a joint of either arm inside its limits (rad, negative beyond).
+    pub joint_margin: f64,
+}
+
+/// What [`check_plan`] found.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CheckReport {
+    /// Steps per segment as a multiple of `n_t` ([`REFINE`]).
+    pub refine: usize,
+    /// Per movement.
+    pub movements: Vec<MovementCheck>,
+    /// Every violation, in the order found.
+    pub violations: Vec<Violation>,
+}
+
+impl CheckReport {
+    /// No violation.
+    pub fn passed(&self) -> bool {
+        self.violations.is_empty()
+    }
+}
+
+struct Recorder {
+    movement: usize,
+    violations: Vec<Violation>,
+}
+
+impl Recorder {
+    fn record(&mut self, time: f64, kind: ViolationKind, what: String, amount: f64) {
+        if let Some(v) = self
+            .violations
+            .iter_mut()
+            .find(|v| v.kind == kind && v.what == what)
+        {
+            v.samples += 1;
+            if amount > v.amount {
+                v.amount = amount;
+                v.time = time;
+            }
+        } else {
+            self.violations.push(Violation {
+                movement: self.movement,
+                time,
+                kind,
+                what,
+                amount,
+                samples: 1,
+            });
+        }
+    }
+}
+
+const JOINT_NAMES: [&str; N_JOINTS] = [
+    "theta_1",
+    "theta_2",
+    "theta_3",
+    "theta_4",
+    "theta_5",
+    "theta_6",
+    "theta_7",
+    "spread",
+    "flexion_1",
+    "flexion_2",
+    "flexion_3",
+];
+
+/// Checks a plan on its own (see the module's documentation). Never panics: a plan with wrong
+/// vector lengths, non-finite numbers or unknown names is a [`MalformedPlan`].
+pub fn check_plan(plan: &Plan, robot: &Robot) -> Result<CheckReport, MalformedPlan> {
+    let movs = parse_plan(plan)?;
+    let n = REFINE * plan.settings.n_t;
+    let mut report = CheckReport {
+        refine: REFINE,
+        movements: Vec::new(),
+        violations: Vec::new(),
+    };
+    for mov in &movs {
+        let (res, v) = check_movement(mov, robot, plan.table_height, n);
+        report.movements.push(res);
+        report.violations.extend(v);
+    }
+    Ok(report)
+}
+
+fn check_joints(
+    rec: &mut Recorder,
+    model: &robot_model::ArmModel,
+    side: &str,
+    q: &[f64; N_JOINTS],
+    t: f64,
+    margin: &mut f64,
+) {
+    let (lo, hi) = (model.lower(), model.upper());
+    for j in 0..N_JOINTS {
+        let m = (q[j] - lo[j]).min(hi[j] - q[j]);
+        *margin = margin.min(m);
+        if q[j] < lo[j] - JOINT_TOLERANCE {
+            let what = format!(
+                "{side} {} below its lower limit {:.6} rad",
+                JOINT_NAMES[j], lo[j]
+            );
+            rec.record(t, ViolationKind::JointLimit, what, lo[j] - q[j]);
+        } else if q[j] > hi[j] + JOINT_TOLERANCE {
+            let what = format!(
+                "{side} {} above its upper limit {:.6} rad",
+                JOINT_NAMES[j], hi[j]
+            );
+            rec.record(t, ViolationKind::JointLimit, what, q[j] - hi[j]);
+        }
+    }
+}
+
+/// Spheres of an arm at `q` with what it carries: (name, centre, radius, is_carried).
+fn arm_spheres(
+    model: &robot_model::ArmModel,
+    q: &[f64; N_JOINTS],
+    carried: Option<&Carried>,
+) -> Vec<(String, [f64; 3], f64, bool)> {
+    let side = model.arm.key();
+    let pose = model.forward(q);
+    let mut out: Vec<_> = (0..robot_model::N_SPHERES)
+        .map(|k| {
+            let name = format!("{side}.{}", SPHERE_NAMES[k]);
+            (name, pose.spheres[k], pose.radii[k], false)
+        })
+        .collect();
+    if let Some(c) = carried {
+        for (i, p) in c.local.iter().enumerate() {
+            let name = format!("{}#{}", c.name, i + 1);
+            out.push((name, pose.frames[7].apply_f64(*p), c.radius, true));
+        }
+    }
+    out
+}
+
+fn check_movement(
+    mov: &Mov,
+    robot: &Robot,
+    table: f64,
+    n: usize,
+) -> (MovementCheck, Vec<Violation>) {
+    let model = robot.arm(mov.arm);
+    let idle_arm = match mov.arm {
+        Arm::Left => Arm::Right,
+        Arm::Right => Arm::Left,
+    };
+    let idle_model = robot.arm(idle_arm);
+    let mut rec = Recorder {
+        movement: mov.index,
+        violations: Vec::new(),
+    };
+    let mut margin = f64::INFINITY;
+    check_joints(
+        &mut rec,
+        idle_model,
+        idle_arm.key(),
+        &mov.idle,
+        0.0,
+        &mut margin,
+    );
+    let idle = arm_spheres(idle_model, &mov.idle, mov.idle_carried.as_ref());
+    let scene: Vec<_> = mov
+        .scene
+        .iter()
+        .map(|(name, e, r)| (name, e.prepared(), r.as_deref()))
+        .collect();
+    let t0 = mov.segs[0].t_start;
+    let mut best: Option<MinClearance> = None;
+    let mut samples = 0;
+    let (mut pos_err, mut ori_err): (Option<f64>, Option<f64>) = (None, None);
+    let last = mov.segs.len() - 1;
+    for (s, seg) in mov.segs.iter().enumerate() {
+        for i in 0..=n {
+            if s > 0 && i == 0 {
+                continue;
+            }
+            samples += 1;
+            let tau = i as f64 / n as f64;
+            let t = seg.t_start - t0 + tau * seg.td;
+            let q = seg.posture(tau);
+            check_joints(&mut rec, model, mov.arm.key(), &q, t, &mut margin);
+            let grasp_exempt = s == last && tau > GRASP_TAU;
+            let mut pair = |sphere: &str, obstacle: &str, c: f64| {
+                if best.as_ref().is_none_or(|b| c < b.clearance) {
+                    best = Some(MinClearance {
+                        clearance: c,
+                        time: t,
+                        sphere: sphere.to_string(),
+                        obstacle: obstacle.to_string(),
+                    });
+                }
+                if c < -PENETRATION_TOLERANCE {
+                    let what = format!("sphere `{sphere}` into `{obstacle}`");
+                    rec.record(t, ViolationKind::Collision, what, -c);
+                }
+            };
+            for (name, p, r, is_carried) in arm_spheres(model, &q, mov.carried.as_ref()) {
+                pair(&name, "torso", torso_clearance(&robot.torso, p, r));
+                pair(&name, "table", p[2] - r - table);
+                for (oname, e, reason) in &scene {
+                    let exempt = match *reason {
+                        Some("grasped") => grasp_exempt,
+                        Some("support") => is_carried,
+                        _ => false,
+                    };
+                    if !exempt {
+                        pair(&name, oname, e.exact_clearance(p, r));
+                    }
+                }
+                for (iname, ip, ir, _) in &idle {
+                    let d =
+                        ((p[0] - ip[0]).powi(2) + (p[1] - ip[1]).powi(2) + (p[2] - ip[2]).powi(2))
+                            .sqrt();
+                    pair(&name, iname, d - r - ir);
+                }
+            }
+        }
+        if let Some(tg) = &seg.target {
+            let t = seg.t_start - t0 + seg.td;
+            let pose = model.forward(&seg.posture(1.0));
+            let f7 = &pose.frames[7];
+            let g: [f64; 3] = std::array::from_fn(|i| f7.p[i] + tg.d_ho * f7.z[i]);
+            let e = (0..3)
+                .map(|i| (g[i] - tg.x_tar[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let c = (0..3).map(|i| f7.x[i] * tg.z_tar[i]).sum::<f64>();
+            let xn = (0..3).map(|i| f7.x[i] * f7.x[i]).sum::<f64>().sqrt();
+            let a = (c / xn).clamp(-1.0, 1.0).acos().to_degrees();
+            pos_err = Some(pos_err.map_or(e, |p| p.max(e)));
+            ori_err = Some(ori_err.map_or(a, |p| p.max(a)));
+            if !(e <= POSITION_TOLERANCE) {
+                let what = format!(
+                    "segment {} grasp point off x_tar (tolerance {POSITION_TOLERANCE} mm)",
+                    s + 1
+                );
+                rec.record(t, ViolationKind::TargetPosition, what, e);
+            }
+            if !(a <= ORIENTATION_TOLERANCE_DEG) {
+                let what = format!(
+                    "segment {} x7 off z_tar (tolerance {ORIENTATION_TOLERANCE_DEG} deg)",
+                    s + 1
+                );
+                rec.record(t, ViolationKind::TargetOrientation, what, a);
+            }
+        }
+    }
+    let result = MovementCheck {
+        index: mov.index,
+        name: mov.name.clone(),
+        arm: mov.arm.key().to_string(),
+        samples,
+        min_clearance: best,
+        position_error: pos_err,
+        orientation_error_deg: ori_err,
+        joint_margin: margin,
+    };
+    (result, rec.violations)
+}
+
+fn opt(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:.prec$}"))
+}
+
+impl fmt::Display for CheckReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "plan check at {}x the planning resolution; tolerances: joints {JOINT_TOLERANCE} rad, \
+             grasp point {POSITION_TOLERANCE} mm, x7 {ORIENTATION_TOLERANCE_DEG} deg, \
+             penetration {PENETRATION_TOLERANCE} mm",
+            self.refine
+        )?;
+        writeln!(
+            f,
+            "{:>3} {:<22} {:<5} {:>7} {:>10} {:>7} {:<22} {:<24} {:>8} {:>8} {:>9}",
+            "#",
+            "movement",
+            "arm",
+            "samples",
+            "min cl mm",
+            "at t s",
+            "sphere",
+            "obstacle",
+            "pos mm",
+            "ori deg",
+            "margin deg"
+        )?;
+        for m in &self.movements {
+            let (c, t, s, o) = match &m.min_clearance {
+                Some(b) => (
+                    format!("{:.3}", b.clearance),
+                    format!("{:.3}", b.time),
+                    b.sphere.clone(),
+                    b.obstacle.clone(),
+                ),
+                None => ("-".into(), "-".into(), "-".into(), "-".into()),
+            };
+            writeln!(
+                f,
+                "{:>3} {:<22} {:<5} {:>7} {:>10} {:>7} {:<22} {:<24} {:>8} {:>8} {:>9.3}",
+                m.index,
+                m.name,
+                m.arm,
+                m.samples,
+                c,
+                t,
+                s,
+                o,
+                opt(m.position_error, 4),
+                opt(m.orientation_error_deg, 4),
+                m.joint_margin.to_degrees()
+            )?;
+        }
+        if self.passed() {
+            return writeln!(f, "PASSED: no violation");
+        }
+        writeln!(f, "FAILED: {} violation(s)", self.violations.len())?;
+        for v in &self.violations {
+            writeln!(
+                f,
+                "  movement {} at t = {:.4} s: {:?}: {} by {:.6} {} ({} samples)",
+                v.movement,
+                v.time,
+                v.kind,
+                v.what,
+                v.amount,
+                v.kind.unit(),
+                v.samples
+            )?;
+        }
+        Ok(())
+    }
+}

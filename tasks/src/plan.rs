@@ -1,0 +1,190 @@
+//! The plan file (`plan.json`): everything a plan says, enough to check it on its own and to
+//! draw it. Schema `bimanual-plan/1`; lengths in mm, angles in rad, times in s.
+//!
+//! A movement is one or two *segments*, each the trajectory law of eqs. (3) to (5) from a start
+//! to a final posture with an optional bounce posture (a segment without one is a direct
+//! movement). The samples (`times`, `joints`, `hand_path`) are the segments evaluated at the
+//! planner's resolution; `bimanual check` resamples the segments itself.
+
+use serde::{Deserialize, Serialize};
+
+/// The schema name written in every plan.
+pub const SCHEMA: &str = "bimanual-plan/1";
+
+/// A whole plan.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Plan {
+    /// Always [`SCHEMA`].
+    pub schema: String,
+    /// The scenario's name.
+    pub scenario: String,
+    /// The robot file the plan was made with (`builtin:aros` for the shipped one).
+    pub robot: String,
+    /// Table top height in W (mm).
+    pub table_height: f64,
+    /// The solver's name.
+    pub solver: String,
+    /// The planner settings used.
+    pub settings: SettingsOut,
+    /// The scene before the first movement.
+    pub scene: Vec<ObjectOut>,
+    /// The movements in order.
+    pub movements: Vec<MovementOut>,
+}
+
+/// Planner settings as written in the plan.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SettingsOut {
+    /// Duration of one (sub-)movement T_d (s).
+    pub td: f64,
+    /// Bounce time t_b.
+    pub tb: f64,
+    /// Time steps N_T per (sub-)movement.
+    pub n_t: usize,
+    /// `equality` or `squared`.
+    pub pose_mode: String,
+    /// Obstacle clearance (mm).
+    pub obstacle_clearance: f64,
+    /// Target clearance schedule `(tau_end, clearance mm)`.
+    pub target_clearance: Vec<(f64, f64)>,
+    /// Margin inside the arm joint limits (rad).
+    pub limit_margin: f64,
+}
+
+/// A scene object: an ellipsoid.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ObjectOut {
+    /// Name.
+    pub name: String,
+    /// Centre in W (mm).
+    pub centre: [f64; 3],
+    /// Semi-axes (mm).
+    pub semi_axes: [f64; 3],
+    /// Euler angles (phi, psi, gamma) (rad).
+    pub euler: [f64; 3],
+}
+
+/// An object held in a hand during a movement: spheres fixed in the hand frame 7.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CarriedOut {
+    /// The object's name.
+    pub object: String,
+    /// `left` or `right`.
+    pub arm: String,
+    /// Sphere centres in frame 7 (mm).
+    pub local_centres: Vec<[f64; 3]>,
+    /// Sphere radius (mm).
+    pub radius: f64,
+}
+
+/// A target pose of a final posture problem.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TargetOut {
+    /// Where the grasp point `H + d_HO z7` must be (mm).
+    pub x_tar: [f64; 3],
+    /// The direction of x7.
+    pub z_tar: [f64; 3],
+    /// d_HO (mm).
+    pub d_ho: f64,
+}
+
+/// One segment of a movement.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SegmentOut {
+    /// Start time within the movement (s).
+    pub t_start: f64,
+    /// Duration (s).
+    pub td: f64,
+    /// Bounce time t_b.
+    pub tb: f64,
+    /// Start posture of the moving arm (11 joints, rad).
+    pub theta0: Vec<f64>,
+    /// Final posture.
+    pub thetaf: Vec<f64>,
+    /// Bounce posture; absent for a direct movement.
+    pub thetab: Option<Vec<f64>>,
+    /// The pose the final posture reaches, if it has one.
+    pub target: Option<TargetOut>,
+}
+
+/// One solved problem.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ProblemOut {
+    /// Name, e.g. `P1a`, `P4a_1`, `P4b`.
+    pub name: String,
+    /// `final` (Pa) or `bounce` (Pb).
+    pub kind: String,
+    /// Variables N.
+    pub n: usize,
+    /// Constraint rows M.
+    pub m: usize,
+    /// Nonzeros of the Jacobian.
+    pub jacobian_nonzeros: usize,
+    /// Objective at the solution, recomputed by the model.
+    pub objective: f64,
+    /// Status after the model's recheck.
+    pub status: String,
+    /// The solver's own status.
+    pub native_status: String,
+    /// Iterations, where the solver counts them.
+    pub iterations: Option<usize>,
+    /// Wall time of the solve (s).
+    pub time_s: f64,
+    /// Of which in model evaluations (s).
+    pub time_eval_s: f64,
+    /// Largest violation, recomputed by the model.
+    pub max_violation: f64,
+    /// Per family: name, rows, worst violation, smallest slack.
+    pub families: Vec<FamilyOut>,
+}
+
+/// A family's line in [`ProblemOut`].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FamilyOut {
+    /// Family name.
+    pub name: String,
+    /// Rows.
+    pub rows: usize,
+    /// Worst violation.
+    pub worst_violation: f64,
+    /// Smallest slack.
+    pub min_slack: f64,
+}
+
+/// One movement of the sequence.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct MovementOut {
+    /// 1-based position in the sequence.
+    pub index: usize,
+    /// Name from the scenario.
+    pub name: String,
+    /// `reach_to_grasp`, `transport_place`, `hand_over`, `return_home`.
+    pub kind: String,
+    /// The moving arm, `left` or `right`.
+    pub arm: String,
+    /// The object the movement is about, if any.
+    pub object: Option<String>,
+    /// Objects that are not obstacles of this movement for the given reason
+    /// (`grasped`, `carried`, `support`), by name.
+    pub exempt: Vec<(String, String)>,
+    /// The scene during the movement (carried objects removed, placed ones at their new place).
+    pub scene: Vec<ObjectOut>,
+    /// What the moving arm carries.
+    pub carried: Option<CarriedOut>,
+    /// What the idle arm carries.
+    pub idle_carried: Option<CarriedOut>,
+    /// The idle arm's posture during the movement (rad).
+    pub idle_posture: Vec<f64>,
+    /// The segments.
+    pub segments: Vec<SegmentOut>,
+    /// The problems solved.
+    pub problems: Vec<ProblemOut>,
+    /// Sample times within the movement (s).
+    pub times: Vec<f64>,
+    /// Right arm joints at each sample (11, rad).
+    pub right: Vec<Vec<f64>>,
+    /// Left arm joints at each sample (11, rad).
+    pub left: Vec<Vec<f64>>,
+    /// The moving hand's palm point H at each sample (mm).
+    pub hand_path: Vec<[f64; 3]>,
+}

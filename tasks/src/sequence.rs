@@ -1,0 +1,668 @@
+//! The sequence planner: movements one after another, each arm starting where its previous
+//! movement ended, the idle arm at rest in the other-arm rows, and held objects moving with
+//! their hands, so that the scene changes along the sequence.
+
+use crate::plan::{
+    CarriedOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SegmentOut, SettingsOut,
+    TargetOut, SCHEMA,
+};
+use crate::problems::{
+    bounce_posture, final_posture, ArmSetting, Obstacle, OtherArm, PoseTarget, TargetClearance,
+};
+use crate::scenario::{Grip, MovementKind, MovementSpec, Scenario, SceneObject};
+use crate::trajectory::sample_postures;
+use crate::PlanError;
+use backends::{Solver, Start};
+use nlp_core::Problem;
+use robot_model::{Arm, CarriedObject, Frame, N_JOINTS};
+
+/// Number of spheres a carried cylinder is modelled with (aros-facts.md: "the carried column as
+/// 5 spheres of radius 45 on its axis").
+const CARRIED_SPHERES: usize = 5;
+
+/// Who holds an object.
+#[derive(Clone, Debug)]
+struct Hold {
+    arm: Arm,
+    grip: Grip,
+    spheres: CarriedObject,
+}
+
+#[derive(Clone, Debug)]
+struct ObjectState {
+    object: SceneObject,
+    holds: Vec<Hold>,
+}
+
+/// The state of the world between movements.
+#[derive(Clone, Debug)]
+struct World {
+    posture: [[f64; N_JOINTS]; 2],
+    objects: Vec<ObjectState>,
+}
+
+fn slot(arm: Arm) -> usize {
+    match arm {
+        Arm::Right => 0,
+        Arm::Left => 1,
+    }
+}
+
+fn other(arm: Arm) -> Arm {
+    match arm {
+        Arm::Right => Arm::Left,
+        Arm::Left => Arm::Right,
+    }
+}
+
+/// Receives progress while a plan is made.
+pub trait Progress {
+    /// A problem is about to be solved.
+    fn start(&mut self, _problem: &str, _n: usize, _m: usize) {}
+    /// A problem was solved.
+    fn done(&mut self, _row: &ProblemOut) {}
+}
+
+/// Progress that says nothing.
+pub struct Quiet;
+impl Progress for Quiet {}
+
+fn object_out(o: &SceneObject) -> ObjectOut {
+    ObjectOut {
+        name: o.name.clone(),
+        centre: o.shape.centre,
+        semi_axes: o.shape.semi_axes,
+        euler: o.shape.euler,
+    }
+}
+
+fn carried_out(name: &str, h: &Hold) -> CarriedOut {
+    CarriedOut {
+        object: name.to_string(),
+        arm: h.arm.key().to_string(),
+        local_centres: h.spheres.local_centres(),
+        radius: h.spheres.radius,
+    }
+}
+
+struct Planner<'a> {
+    sc: &'a Scenario,
+    solver: &'a dyn Solver,
+    progress: &'a mut dyn Progress,
+}
+
+impl World {
+    fn find(&self, name: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.object.name == name)
+    }
+    fn held_by(&self, arm: Arm) -> Vec<usize> {
+        (0..self.objects.len())
+            .filter(|&i| self.objects[i].holds.iter().any(|h| h.arm == arm))
+            .collect()
+    }
+    fn hold(&self, i: usize, arm: Arm) -> Option<&Hold> {
+        self.objects[i].holds.iter().find(|h| h.arm == arm)
+    }
+}
+
+impl Planner<'_> {
+    /// Solves one problem; an unsolved problem is an error naming the worst family.
+    fn solve(
+        &mut self,
+        name: &str,
+        kind: &str,
+        p: &Problem,
+    ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
+        self.progress.start(name, p.n(), p.m());
+        let r = self
+            .solver
+            .solve(p, &Start::of(p), &mut backends::NoObserver)
+            .map_err(|e| PlanError::Solver {
+                problem: name.to_string(),
+                message: e.to_string(),
+            })?;
+        let families = r
+            .report
+            .as_ref()
+            .map(|rep| {
+                rep.families
+                    .iter()
+                    .zip(p.families())
+                    .map(|(f, info)| FamilyOut {
+                        name: f.name.clone(),
+                        rows: info.rows.len(),
+                        worst_violation: f.worst,
+                        min_slack: f.min_slack,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let row = ProblemOut {
+            name: name.to_string(),
+            kind: kind.to_string(),
+            n: p.n(),
+            m: p.m(),
+            jacobian_nonzeros: p.jacobian_structure().0.len(),
+            objective: r.objective(),
+            status: r.status.to_string(),
+            native_status: r.native_status.clone(),
+            iterations: r.iterations,
+            time_s: r.time_total.as_secs_f64(),
+            time_eval_s: r.time_in_evaluations.as_secs_f64(),
+            max_violation: r.max_violation(),
+            families,
+        };
+        self.progress.done(&row);
+        if !r.status.is_success() {
+            let (family, violation) = r
+                .report
+                .as_ref()
+                .and_then(|rep| rep.worst_family())
+                .map(|f| (f.label.clone().unwrap_or_else(|| f.name.clone()), f.worst))
+                .unwrap_or_else(|| ("-".into(), r.max_violation()));
+            return Err(PlanError::Unsolved {
+                problem: name.to_string(),
+                status: r.status.to_string(),
+                family,
+                violation,
+            });
+        }
+        Ok((r.x, row))
+    }
+
+    /// The setting of the moving arm in `world`: obstacles (objects nobody holds, minus
+    /// `skip`), the idle arm with what it holds (minus `skip`), what the moving arm holds.
+    fn setting(&self, world: &World, arm: Arm, skip: &[usize], costs: &[String]) -> ArmSetting {
+        let robot = &self.sc.robot;
+        let obstacles = world
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(i, o)| o.holds.is_empty() && !skip.contains(i))
+            .map(|(_, o)| Obstacle {
+                name: o.object.name.clone(),
+                shape: o.object.shape.clone(),
+                exempt_carried: false,
+            })
+            .collect();
+        let idle = other(arm);
+        let idle_model = robot.arm(idle);
+        let q = world.posture[slot(idle)];
+        let mut spheres: Vec<[f64; 3]> = idle_model.sphere_centres(&q).to_vec();
+        let mut radii = idle_model.sphere_radii().to_vec();
+        let frame7 = idle_model.forward(&q).frames[7];
+        for i in world.held_by(idle) {
+            if skip.contains(&i) {
+                continue;
+            }
+            if let Some(h) = world.hold(i, idle) {
+                spheres.extend(h.spheres.sphere_centres(&frame7));
+                radii.extend(std::iter::repeat_n(h.spheres.radius, h.spheres.count));
+            }
+        }
+        let carried = world
+            .held_by(arm)
+            .into_iter()
+            .find_map(|i| world.hold(i, arm).map(|h| h.spheres.clone()));
+        ArmSetting {
+            arm: robot.arm(arm).clone(),
+            theta0: world.posture[slot(arm)],
+            carried,
+            obstacles,
+            other: OtherArm { spheres, radii },
+            costs: costs.to_vec(),
+        }
+    }
+
+    fn pose_target(
+        &self,
+        obj: &SceneObject,
+        centre: [f64; 3],
+        grip: Grip,
+        hand: [f64; 4],
+    ) -> Result<PoseTarget, PlanError> {
+        let axis = obj.axis();
+        let (d, _) = obj.cylinder.ok_or_else(|| PlanError::NotGraspable {
+            object: obj.name.clone(),
+        })?;
+        let theta9 = self.sc.robot.hand.grip_theta_from_diameter(d)?;
+        Ok(PoseTarget {
+            x_tar: std::array::from_fn(|k| centre[k] + grip.offset * axis[k]),
+            z_tar: axis.map(|a| a * grip.x7_sign),
+            d_ho: self.sc.robot.hand.d_ho(theta9),
+            hand,
+        })
+    }
+}
+
+fn target_out(t: &PoseTarget) -> TargetOut {
+    TargetOut {
+        x_tar: t.x_tar,
+        z_tar: t.z_tar,
+        d_ho: t.d_ho,
+    }
+}
+
+/// The object's spheres in the hand frame 7 of posture `frame7`, for an object whose centre and
+/// axis in W are given.
+fn carried_spheres(
+    obj: &SceneObject,
+    centre: [f64; 3],
+    frame7: &Frame<f64>,
+) -> Result<CarriedObject, PlanError> {
+    let (d, h) = obj.cylinder.ok_or_else(|| PlanError::NotGraspable {
+        object: obj.name.clone(),
+    })?;
+    let rel = [
+        centre[0] - frame7.p[0],
+        centre[1] - frame7.p[1],
+        centre[2] - frame7.p[2],
+    ];
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let local = [
+        dot(&frame7.x, &rel),
+        dot(&frame7.y, &rel),
+        dot(&frame7.z, &rel),
+    ];
+    let axis = obj.axis();
+    let local_axis = [
+        dot(&frame7.x, &axis),
+        dot(&frame7.y, &axis),
+        dot(&frame7.z, &axis),
+    ];
+    Ok(CarriedObject::cylinder(
+        d,
+        h,
+        CARRIED_SPHERES,
+        local,
+        local_axis,
+    )?)
+}
+
+fn with_arm(q7: &[f64], hand_from: &[f64; N_JOINTS]) -> [f64; N_JOINTS] {
+    let mut q = *hand_from;
+    q[..7].copy_from_slice(&q7[..7]);
+    q
+}
+
+/// The full bounce posture from the variables of a bounce problem.
+fn bounce_full(x: &[f64], theta0: &[f64; N_JOINTS]) -> [f64; N_JOINTS] {
+    let mut q = *theta0;
+    q[..7].copy_from_slice(&x[..7]);
+    if x.len() == 9 {
+        q[7] = x[7];
+        q[8] = x[8];
+        q[9] = x[8];
+        q[10] = x[8];
+    }
+    q
+}
+
+/// Plans the scenario's sequence with `solver`.
+pub fn plan(
+    sc: &Scenario,
+    solver: &dyn Solver,
+    progress: &mut dyn Progress,
+) -> Result<Plan, PlanError> {
+    let robot = &sc.robot;
+    let mut world = World {
+        posture: [robot.arm(Arm::Right).home(), robot.arm(Arm::Left).home()],
+        objects: sc
+            .objects
+            .iter()
+            .map(|o| ObjectState {
+                object: o.clone(),
+                holds: Vec::new(),
+            })
+            .collect(),
+    };
+    let scene0 = sc.objects.iter().map(object_out).collect();
+    let mut planner = Planner {
+        sc,
+        solver,
+        progress,
+    };
+    let mut movements = Vec::new();
+    for (mi, mv) in sc.movements.iter().enumerate() {
+        let out = planner.movement(mi + 1, mv, &mut world)?;
+        movements.push(out);
+    }
+    let s = &sc.settings;
+    Ok(Plan {
+        schema: SCHEMA.to_string(),
+        scenario: sc.name.clone(),
+        robot: sc.robot_source.clone(),
+        table_height: robot.table_height,
+        solver: solver.name().to_string(),
+        settings: SettingsOut {
+            td: s.timing.td,
+            tb: s.timing.tb,
+            n_t: s.n_t,
+            pose_mode: match s.pose_mode {
+                crate::families::PoseMode::Equality => "equality".into(),
+                crate::families::PoseMode::Squared => "squared".into(),
+            },
+            obstacle_clearance: s.obstacle_clearance,
+            target_clearance: s.target_clearance.clone(),
+            limit_margin: s.limit_margin,
+        },
+        scene: scene0,
+        movements,
+    })
+}
+
+impl Planner<'_> {
+    fn movement(
+        &mut self,
+        index: usize,
+        mv: &MovementSpec,
+        world: &mut World,
+    ) -> Result<MovementOut, PlanError> {
+        let sc = self.sc;
+        let settings = &sc.settings;
+        let arm = mv.arm;
+        let robot = &sc.robot;
+        let theta0 = world.posture[slot(arm)];
+        let mut problems = Vec::new();
+        let mut segments = Vec::new();
+        let mut exempt: Vec<(String, String)> = Vec::new();
+        let td = settings.timing.td;
+        let tb = settings.timing.tb;
+        let missing = |name: &str| PlanError::UnknownObject {
+            movement: index,
+            object: name.to_string(),
+        };
+        // Scene and holdings as they are during the movement (for the plan file).
+        let scene_now: Vec<ObjectOut> = world
+            .objects
+            .iter()
+            .filter(|o| o.holds.is_empty())
+            .map(|o| object_out(&o.object))
+            .collect();
+        let carried_now = world.held_by(arm).into_iter().find_map(|i| {
+            world
+                .hold(i, arm)
+                .map(|h| carried_out(&world.objects[i].object.name, h))
+        });
+        let idle_carried_now = world.held_by(other(arm)).into_iter().find_map(|i| {
+            world
+                .hold(i, other(arm))
+                .map(|h| carried_out(&world.objects[i].object.name, h))
+        });
+        let object_name;
+        match &mv.kind {
+            MovementKind::ReachToGrasp { object, grip } => {
+                object_name = Some(object.clone());
+                let oi = world.find(object).ok_or_else(|| missing(object))?;
+                let obj = world.objects[oi].object.clone();
+                let theta9 = robot
+                    .hand
+                    .grip_theta_from_diameter(obj.cylinder.map_or(0.0, |c| c.0))?;
+                let target =
+                    self.pose_target(&obj, obj.shape.centre, *grip, [0.0, theta9, theta9, theta9])?;
+                let setting = self.setting(world, arm, &[oi], &sc.costs_final);
+                let name_a = format!("P{index}a");
+                let pa = final_posture(&name_a, robot, &setting, &target, settings)?.compile()?;
+                let (xa, row) = self.solve(&name_a, "final", &pa)?;
+                problems.push(row);
+                let mut thetaf = with_arm(&xa, &theta0);
+                thetaf[7..].copy_from_slice(&target.hand);
+                let setting_b = ArmSetting {
+                    costs: sc.costs_bounce.clone(),
+                    ..setting
+                };
+                let tc = TargetClearance::grasp(obj.shape.clone(), settings);
+                let name_b = format!("P{index}b");
+                let pb = bounce_posture(
+                    &name_b,
+                    robot,
+                    &setting_b,
+                    &thetaf,
+                    true,
+                    Some(&tc),
+                    settings,
+                )?
+                .compile()?;
+                let (xb, row) = self.solve(&name_b, "bounce", &pb)?;
+                problems.push(row);
+                segments.push(SegmentOut {
+                    t_start: 0.0,
+                    td,
+                    tb,
+                    theta0: theta0.to_vec(),
+                    thetaf: thetaf.to_vec(),
+                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
+                    target: Some(target_out(&target)),
+                });
+                exempt.push((obj.name.clone(), "grasped".into()));
+                let frame7 = robot.arm(arm).forward(&thetaf).frames[7];
+                let spheres = carried_spheres(&obj, obj.shape.centre, &frame7)?;
+                world.objects[oi].holds.push(Hold {
+                    arm,
+                    grip: *grip,
+                    spheres,
+                });
+                world.posture[slot(arm)] = thetaf;
+            }
+            MovementKind::Transport { object, to } => {
+                object_name = Some(object.clone());
+                let oi = world.find(object).ok_or_else(|| missing(object))?;
+                let hold = world
+                    .hold(oi, arm)
+                    .cloned()
+                    .ok_or_else(|| PlanError::NotHeld {
+                        movement: index,
+                        object: object.clone(),
+                        arm: arm.key(),
+                    })?;
+                let obj = world.objects[oi].object.clone();
+                let hand = [theta0[7], theta0[8], theta0[9], theta0[10]];
+                let target = self.pose_target(&obj, *to, hold.grip, hand)?;
+                let setting = self.setting(world, arm, &[oi], &sc.costs_final);
+                let name_a = format!("P{index}a");
+                let pa = final_posture(&name_a, robot, &setting, &target, settings)?.compile()?;
+                let (xa, row) = self.solve(&name_a, "final", &pa)?;
+                problems.push(row);
+                let thetaf = with_arm(&xa, &theta0);
+                let setting_b = ArmSetting {
+                    costs: sc.costs_bounce.clone(),
+                    ..setting
+                };
+                let name_b = format!("P{index}b");
+                let pb =
+                    bounce_posture(&name_b, robot, &setting_b, &thetaf, false, None, settings)?
+                        .compile()?;
+                let (xb, row) = self.solve(&name_b, "bounce", &pb)?;
+                problems.push(row);
+                segments.push(SegmentOut {
+                    t_start: 0.0,
+                    td,
+                    tb,
+                    theta0: theta0.to_vec(),
+                    thetaf: thetaf.to_vec(),
+                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
+                    target: Some(target_out(&target)),
+                });
+                exempt.push((obj.name.clone(), "carried".into()));
+                world.objects[oi].object.shape.centre = *to;
+                world.posture[slot(arm)] = thetaf;
+            }
+            MovementKind::TransportPlace {
+                object,
+                to,
+                approach,
+                support,
+            } => {
+                object_name = Some(object.clone());
+                let oi = world.find(object).ok_or_else(|| missing(object))?;
+                let hold = world
+                    .hold(oi, arm)
+                    .cloned()
+                    .ok_or_else(|| PlanError::NotHeld {
+                        movement: index,
+                        object: object.clone(),
+                        arm: arm.key(),
+                    })?;
+                let obj = world.objects[oi].object.clone();
+                let hand = [theta0[7], theta0[8], theta0[9], theta0[10]];
+                let axis = obj.axis();
+                let behind: [f64; 3] = std::array::from_fn(|k| to[k] + approach * axis[k]);
+                let target1 = self.pose_target(&obj, behind, hold.grip, hand)?;
+                let target2 = self.pose_target(&obj, *to, hold.grip, hand)?;
+                let setting = self.setting(world, arm, &[oi], &sc.costs_final);
+                // Pa_1: behind the insertion point.
+                let n1 = format!("P{index}a_1");
+                let pa1 = final_posture(&n1, robot, &setting, &target1, settings)?.compile()?;
+                let (x1, row) = self.solve(&n1, "final", &pa1)?;
+                problems.push(row);
+                let theta1 = with_arm(&x1, &theta0);
+                // Pa_2: at the insertion point, from Pa_1; the carried spheres exempt against the
+                // support.
+                let mut setting2 = ArmSetting {
+                    theta0: theta1,
+                    ..setting.clone()
+                };
+                if let Some(s) = support {
+                    for o in setting2.obstacles.iter_mut().filter(|o| &o.name == s) {
+                        o.exempt_carried = true;
+                    }
+                    exempt.push((s.clone(), "support".into()));
+                }
+                let n2 = format!("P{index}a_2");
+                let pa2 = final_posture(&n2, robot, &setting2, &target2, settings)?.compile()?;
+                let (x2, row) = self.solve(&n2, "final", &pa2)?;
+                problems.push(row);
+                let theta2 = with_arm(&x2, &theta0);
+                // Pb of the first sub-movement.
+                let setting_b = ArmSetting {
+                    costs: sc.costs_bounce.clone(),
+                    ..setting
+                };
+                let nb = format!("P{index}b");
+                let pb = bounce_posture(&nb, robot, &setting_b, &theta1, false, None, settings)?
+                    .compile()?;
+                let (xb, row) = self.solve(&nb, "bounce", &pb)?;
+                problems.push(row);
+                segments.push(SegmentOut {
+                    t_start: 0.0,
+                    td,
+                    tb,
+                    theta0: theta0.to_vec(),
+                    thetaf: theta1.to_vec(),
+                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
+                    target: Some(target_out(&target1)),
+                });
+                segments.push(SegmentOut {
+                    t_start: td,
+                    td,
+                    tb,
+                    theta0: theta1.to_vec(),
+                    thetaf: theta2.to_vec(),
+                    thetab: None,
+                    target: Some(target_out(&target2)),
+                });
+                exempt.push((obj.name.clone(), "carried".into()));
+                let placed = &mut world.objects[oi];
+                placed.object.shape.centre = *to;
+                placed.holds.clear();
+                world.posture[slot(arm)] = theta2;
+            }
+            MovementKind::ReturnHome => {
+                // Release what this hand holds together with the other hand.
+                let mut released = Vec::new();
+                for i in world.held_by(arm) {
+                    if world.objects[i].holds.len() < 2 {
+                        return Err(PlanError::WouldDrop {
+                            movement: index,
+                            object: world.objects[i].object.name.clone(),
+                            arm: arm.key(),
+                        });
+                    }
+                    world.objects[i].holds.retain(|h| h.arm != arm);
+                    released.push(i);
+                }
+                object_name = released
+                    .first()
+                    .map(|&i| world.objects[i].object.name.clone());
+                let setting = self.setting(world, arm, &released, &sc.costs_bounce);
+                let thetaf = robot.arm(arm).home();
+                // The released object, where it is now (in the other hand).
+                let tc = released.first().map(|&i| {
+                    let o = &world.objects[i];
+                    TargetClearance::release(o.object.shape.clone(), settings)
+                });
+                for &i in &released {
+                    exempt.push((world.objects[i].object.name.clone(), "released".into()));
+                }
+                let nb = format!("P{index}b");
+                let pb =
+                    bounce_posture(&nb, robot, &setting, &thetaf, true, tc.as_ref(), settings)?
+                        .compile()?;
+                let (xb, row) = self.solve(&nb, "bounce", &pb)?;
+                problems.push(row);
+                segments.push(SegmentOut {
+                    t_start: 0.0,
+                    td,
+                    tb,
+                    theta0: theta0.to_vec(),
+                    thetaf: thetaf.to_vec(),
+                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
+                    target: None,
+                });
+                world.posture[slot(arm)] = thetaf;
+            }
+        }
+        // Samples at the planning resolution.
+        let idle_posture = world.posture[slot(other(arm))];
+        let (mut times, mut moving) = (Vec::new(), Vec::new());
+        for (si, seg) in segments.iter().enumerate() {
+            let taus: Vec<f64> = (0..=settings.n_t)
+                .skip(if si == 0 { 0 } else { 1 })
+                .map(|i| i as f64 / settings.n_t as f64)
+                .collect();
+            let q0: [f64; N_JOINTS] = std::array::from_fn(|j| seg.theta0[j]);
+            let qf: [f64; N_JOINTS] = std::array::from_fn(|j| seg.thetaf[j]);
+            let qb: [f64; N_JOINTS] = seg
+                .thetab
+                .as_ref()
+                .map_or(q0, |b| std::array::from_fn(|j| b[j]));
+            times.extend(taus.iter().map(|t| seg.t_start + t * seg.td));
+            moving.extend(sample_postures(&q0, &qf, &qb, seg.tb, &taus));
+        }
+        let model = robot.arm(arm);
+        let hand_path = moving
+            .iter()
+            .map(|q| model.forward(q).frames[7].p)
+            .collect();
+        let idle: Vec<Vec<f64>> = vec![idle_posture.to_vec(); times.len()];
+        let moving: Vec<Vec<f64>> = moving.iter().map(|q| q.to_vec()).collect();
+        let (right, left) = match arm {
+            Arm::Right => (moving, idle),
+            Arm::Left => (idle, moving),
+        };
+        Ok(MovementOut {
+            index,
+            name: mv.name.clone(),
+            kind: match mv.kind {
+                MovementKind::ReachToGrasp { .. } => "reach_to_grasp",
+                MovementKind::Transport { .. } => "transport",
+                MovementKind::TransportPlace { .. } => "transport_place",
+                MovementKind::ReturnHome => "return_home",
+            }
+            .to_string(),
+            arm: arm.key().to_string(),
+            object: object_name,
+            exempt,
+            scene: scene_now,
+            carried: carried_now,
+            idle_carried: idle_carried_now,
+            idle_posture: idle_posture.to_vec(),
+            segments,
+            problems,
+            times,
+            right,
+            left,
+            hand_path,
+        })
+    }
+}

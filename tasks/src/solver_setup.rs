@@ -1,0 +1,125 @@
+//! A solver built from a scenario's `[solver]` table (or the CLI's `--solver`).
+
+use crate::scenario::SolverSpec;
+use backends::{Algorithm, Clarabel, Hessian, Ipopt, IpoptSettings, Nlopt, NloptSettings, Solver};
+use thiserror::Error;
+
+/// A solver that cannot be set up as asked.
+#[derive(Debug, Error)]
+pub enum SetupError {
+    /// Unknown solver name.
+    #[error("unknown solver `{name}` (known: {})", backends::SOLVER_NAMES.join(", "))]
+    UnknownSolver {
+        /// The name given.
+        name: String,
+    },
+    /// An option the solver does not take, or a value of the wrong type.
+    #[error("solver `{solver}`: option `{option}`: {message}")]
+    Option {
+        /// The solver.
+        solver: String,
+        /// The option.
+        option: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The settings do not validate.
+    #[error("solver `{solver}`: {message}")]
+    Settings {
+        /// The solver.
+        solver: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Builds the solver named `name` (the spec's unless overridden) with the spec's options.
+///
+/// Ipopt takes any Ipopt option by name (a TOML float is a numeric option, an integer an
+/// integer option, a string a string option); Ipopt itself rejects an unknown one when the
+/// solve starts, naming it. NLopt takes `xtol_rel`, `xtol_abs`, `ftol_rel`, `ftol_abs`,
+/// `maxeval`, `maxtime`; Clarabel none.
+pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Solver>, SetupError> {
+    let name = name.unwrap_or(&spec.name);
+    let opt_err = |option: &str, message: &str| SetupError::Option {
+        solver: name.to_string(),
+        option: option.to_string(),
+        message: message.to_string(),
+    };
+    let num = |k: &str, v: &toml::Value| -> Result<f64, SetupError> {
+        match v {
+            toml::Value::Float(x) => Ok(*x),
+            toml::Value::Integer(i) => Ok(*i as f64),
+            _ => Err(opt_err(k, "expects a number")),
+        }
+    };
+    match name {
+        "ipopt" | "ipopt-lbfgs" => {
+            let mut b = IpoptSettings::builder();
+            if name == "ipopt-lbfgs" {
+                b = b.hessian(Hessian::LimitedMemory);
+            }
+            for (k, v) in &spec.options {
+                b = match (k.as_str(), v) {
+                    ("tol", v) => b.tol(num(k, v)?),
+                    ("max_iter", toml::Value::Integer(i)) if *i > 0 => b.max_iter(*i as usize),
+                    ("max_iter", _) => return Err(opt_err(k, "expects a positive integer")),
+                    (_, toml::Value::Float(x)) => b.option_num(k, *x),
+                    (_, toml::Value::Integer(i)) => {
+                        let i =
+                            i32::try_from(*i).map_err(|_| opt_err(k, "integer out of range"))?;
+                        b.option_int(k, i)
+                    }
+                    (_, toml::Value::String(s)) => b.option_str(k, s),
+                    _ => return Err(opt_err(k, "expects a number or a string")),
+                };
+            }
+            let s = b.build().map_err(|e| SetupError::Settings {
+                solver: name.to_string(),
+                message: e.to_string(),
+            })?;
+            Ok(Box::new(Ipopt::new(s)))
+        }
+        "slsqp" | "mma" | "ccsaq" => {
+            let alg = match name {
+                "slsqp" => Algorithm::Slsqp,
+                "mma" => Algorithm::Mma,
+                _ => Algorithm::Ccsaq,
+            };
+            let mut b = NloptSettings::builder().algorithm(alg);
+            for (k, v) in &spec.options {
+                b = match k.as_str() {
+                    "xtol_rel" => b.xtol_rel(num(k, v)?),
+                    "xtol_abs" => b.xtol_abs(num(k, v)?),
+                    "ftol_rel" => b.ftol_rel(num(k, v)?),
+                    "ftol_abs" => b.ftol_abs(num(k, v)?),
+                    "maxtime" => b.maxtime(num(k, v)?),
+                    "maxeval" => match v {
+                        toml::Value::Integer(i) if *i > 0 => b.maxeval(*i as usize),
+                        _ => return Err(opt_err(k, "expects a positive integer")),
+                    },
+                    _ => {
+                        return Err(opt_err(
+                            k,
+                            "not an NLopt setting (xtol_rel, xtol_abs, ftol_rel, ftol_abs, maxeval, maxtime)",
+                        ))
+                    }
+                };
+            }
+            let s = b.build().map_err(|e| SetupError::Settings {
+                solver: name.to_string(),
+                message: e.to_string(),
+            })?;
+            Ok(Box::new(Nlopt::with_settings(s)))
+        }
+        "clarabel" => {
+            if let Some(k) = spec.options.keys().next() {
+                return Err(opt_err(k, "Clarabel takes no options here"));
+            }
+            Ok(Box::new(Clarabel::default()))
+        }
+        other => Err(SetupError::UnknownSolver {
+            name: other.to_string(),
+        }),
+    }
+}

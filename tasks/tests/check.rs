@@ -1,0 +1,288 @@
+//! The plan checker and the plan file functions on synthetic plans.
+#![allow(clippy::unwrap_used)]
+
+use robot_model::{Arm, Robot};
+use tasks::check::{check_plan, ViolationKind};
+use tasks::io::{read_plan, write_atomic, write_json_atomic, PlanFileError};
+use tasks::plan::{MovementOut, ObjectOut, Plan, SegmentOut, SettingsOut, TargetOut, SCHEMA};
+
+/// The left arm from home to a nearby posture (direct or with a bounce), the right arm at home,
+/// the target the final posture's own pose, no objects.
+fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
+    let robot = Robot::aros();
+    let left = robot.arm(Arm::Left);
+    let theta0 = left.home().to_vec();
+    let mut thetaf = theta0.clone();
+    for j in 0..4 {
+        thetaf[j] += delta[j];
+    }
+    let thetab = thetab.map(|b| {
+        let mut v = theta0.clone();
+        for j in 0..4 {
+            v[j] += b[j];
+        }
+        v
+    });
+    let qf: [f64; 11] = thetaf.clone().try_into().unwrap();
+    let pose = left.forward(&qf);
+    let d_ho = 100.0;
+    let x_tar = std::array::from_fn(|i| pose.palm()[i] + d_ho * pose.z7()[i]);
+    Plan {
+        schema: SCHEMA.into(),
+        scenario: "synthetic".into(),
+        robot: "builtin:aros".into(),
+        table_height: robot.table_height,
+        solver: "none".into(),
+        settings: SettingsOut {
+            td: 1.0,
+            tb: 0.5,
+            n_t: 20,
+            pose_mode: "equality".into(),
+            obstacle_clearance: 5.0,
+            target_clearance: vec![(0.8, 50.0)],
+            limit_margin: 0.0175,
+        },
+        scene: vec![],
+        movements: vec![MovementOut {
+            index: 1,
+            name: "reach".into(),
+            kind: "reach_to_grasp".into(),
+            arm: "left".into(),
+            object: None,
+            exempt: vec![],
+            scene: vec![],
+            carried: None,
+            idle_carried: None,
+            idle_posture: robot.arm(Arm::Right).home().to_vec(),
+            segments: vec![SegmentOut {
+                t_start: 0.0,
+                td: 1.0,
+                tb: 0.5,
+                theta0,
+                thetaf,
+                thetab,
+                target: Some(TargetOut {
+                    x_tar,
+                    z_tar: pose.x7(),
+                    d_ho,
+                }),
+            }],
+            problems: vec![],
+            times: vec![],
+            right: vec![],
+            left: vec![],
+            hand_path: vec![],
+        }],
+    }
+}
+
+const GOOD: [f64; 4] = [-0.3, 0.0, 0.0, -0.3];
+
+#[test]
+fn a_known_good_movement_passes() {
+    let robot = Robot::aros();
+    let report = check_plan(&plan(GOOD, None), &robot).unwrap();
+    println!("{report}");
+    assert!(report.passed(), "{report}");
+    let m = &report.movements[0];
+    assert_eq!(m.samples, 201);
+    assert!(m.position_error.unwrap() < 1e-9);
+    assert!(m.orientation_error_deg.unwrap() < 1e-6);
+    assert!(m.min_clearance.as_ref().unwrap().clearance > 0.0);
+    assert!(report.to_string().contains("PASSED"));
+}
+
+#[test]
+fn a_joint_beyond_its_limit_is_rejected() {
+    let robot = Robot::aros();
+    let mut p = plan(GOOD, None);
+    // Left theta_4 has the upper limit 10 degrees; home is -95.
+    p.movements[0].segments[0].thetaf[3] = 0.3;
+    let report = check_plan(&p, &robot).unwrap();
+    assert!(!report.passed());
+    let v = report
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::JointLimit)
+        .unwrap();
+    assert!(v.what.contains("theta_4"), "{}", v.what);
+    assert!((v.amount - (0.3 - 10f64.to_radians())).abs() < 1e-6);
+    assert!((v.time - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn an_obstacle_across_the_hand_path_is_rejected() {
+    let robot = Robot::aros();
+    let mut p = plan(GOOD, None);
+    let left = robot.arm(Arm::Left);
+    let seg = &p.movements[0].segments[0];
+    let mid: Vec<f64> = (0..11)
+        .map(|j| seg.theta0[j] + 0.5 * (seg.thetaf[j] - seg.theta0[j]))
+        .collect();
+    let h = left.forward(&<[f64; 11]>::try_from(mid).unwrap()).palm();
+    let box_ = ObjectOut {
+        name: "box_in_the_way".into(),
+        centre: h,
+        semi_axes: [30.0, 30.0, 30.0],
+        euler: [0.0; 3],
+    };
+    p.movements[0].scene.push(box_.clone());
+    let report = check_plan(&p, &robot).unwrap();
+    println!("{report}");
+    assert!(!report.passed());
+    assert!(report
+        .violations
+        .iter()
+        .all(|v| v.kind == ViolationKind::Collision && v.what.contains("box_in_the_way")));
+    let m = report.movements[0].min_clearance.as_ref().unwrap();
+    assert_eq!(m.obstacle, "box_in_the_way");
+    assert!(m.clearance < -5.0);
+    // Exempt as the grasped object, it still collides before tau = 0.8.
+    p.movements[0].exempt = vec![("box_in_the_way".into(), "grasped".into())];
+    assert!(!check_plan(&p, &robot).unwrap().passed());
+    // As the carried object itself, it is not an obstacle at all.
+    p.movements[0].exempt = vec![("box_in_the_way".into(), "carried".into())];
+    assert!(check_plan(&p, &robot).unwrap().passed());
+}
+
+#[test]
+fn a_target_not_reached_is_rejected() {
+    let robot = Robot::aros();
+    let mut p = plan(GOOD, None);
+    p.movements[0].segments[0].target.as_mut().unwrap().x_tar[2] += 1.5;
+    let report = check_plan(&p, &robot).unwrap();
+    assert_eq!(report.violations.len(), 1, "{report}");
+    assert_eq!(report.violations[0].kind, ViolationKind::TargetPosition);
+    assert!((report.violations[0].amount - 1.5).abs() < 1e-9);
+
+    let mut p = plan(GOOD, None);
+    let t = p.movements[0].segments[0].target.as_mut().unwrap();
+    // 3 degrees off about an axis orthogonal to z_tar.
+    let z = t.z_tar;
+    let a = if z[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let d: f64 = (0..3).map(|i| a[i] * z[i]).sum();
+    let u: Vec<f64> = (0..3).map(|i| a[i] - d * z[i]).collect();
+    let nu = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let th = 3f64.to_radians();
+    t.z_tar = std::array::from_fn(|i| th.cos() * z[i] + th.sin() * u[i] / nu);
+    let report = check_plan(&p, &robot).unwrap();
+    assert_eq!(report.violations.len(), 1, "{report}");
+    assert_eq!(report.violations[0].kind, ViolationKind::TargetOrientation);
+    assert!((report.violations[0].amount - 3.0).abs() < 1e-6);
+}
+
+#[test]
+fn a_malformed_plan_is_an_error_naming_the_field() {
+    let robot = Robot::aros();
+    let mut p = plan(GOOD, None);
+    p.movements[0].segments[0].thetaf.truncate(9);
+    let e = check_plan(&p, &robot).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "movements[0].segments[0].thetaf has 9 values, expected 11"
+    );
+    let mut p = plan(GOOD, None);
+    p.movements[0].segments[0].theta0[4] = f64::NAN;
+    let e = check_plan(&p, &robot).unwrap_err();
+    assert_eq!(e.field, "movements[0].segments[0].theta0[4]");
+    let mut p = plan(GOOD, None);
+    p.movements[0].idle_posture.clear();
+    assert_eq!(
+        check_plan(&p, &robot).unwrap_err().field,
+        "movements[0].idle_posture"
+    );
+    let mut p = plan(GOOD, None);
+    p.movements[0].arm = "middle".into();
+    assert_eq!(
+        check_plan(&p, &robot).unwrap_err().field,
+        "movements[0].arm"
+    );
+    let mut p = plan(GOOD, None);
+    p.movements[0].segments[0].tb = 1.0;
+    assert_eq!(
+        check_plan(&p, &robot).unwrap_err().field,
+        "movements[0].segments[0].tb"
+    );
+    let mut p = plan(GOOD, None);
+    p.settings.n_t = 0;
+    assert!(check_plan(&p, &robot).is_err());
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("tasks-check-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn entries(d: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+struct Unserialisable;
+
+impl serde::Serialize for Unserialisable {
+    fn serialize<S: serde::Serializer>(&self, _: S) -> Result<S::Ok, S::Error> {
+        Err(serde::ser::Error::custom("cannot serialise this"))
+    }
+}
+
+#[test]
+fn atomic_writes_keep_the_old_file_on_failure_and_leave_no_temp_file() {
+    let d = scratch("atomic");
+    let f = d.join("plan.json");
+    write_atomic(&f, b"old").unwrap();
+    write_atomic(&f, b"new content").unwrap();
+    assert_eq!(std::fs::read(&f).unwrap(), b"new content");
+    // A serialisation error: nothing written.
+    let e = write_json_atomic(&f, &Unserialisable).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+    assert_eq!(std::fs::read(&f).unwrap(), b"new content");
+    // The rename fails (the target is a non-empty directory): it is intact, no temp file left.
+    let sub = d.join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    std::fs::write(sub.join("keep"), b"x").unwrap();
+    assert!(write_atomic(&sub, b"data").is_err());
+    assert_eq!(std::fs::read(sub.join("keep")).unwrap(), b"x");
+    // A directory that does not exist.
+    assert!(write_atomic(d.join("missing/plan.json"), b"data").is_err());
+    assert_eq!(entries(&d), vec!["plan.json", "sub"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn plan_files_round_trip_and_errors_name_the_file() {
+    let d = scratch("read");
+    let f = d.join("plan.json");
+    let p = plan(GOOD, Some([0.1, 0.0, 0.0, 0.0]));
+    write_json_atomic(&f, &p).unwrap();
+    assert_eq!(read_plan(&f).unwrap(), p);
+    // A wrong schema.
+    let mut other = p.clone();
+    other.schema = "bimanual-plan/0".into();
+    write_json_atomic(&f, &other).unwrap();
+    let e = read_plan(&f).unwrap_err();
+    assert!(matches!(e, PlanFileError::Schema { .. }));
+    assert!(e.to_string().contains("bimanual-plan/0"));
+    // Broken JSON: the line and column.
+    std::fs::write(&f, "{\n  \"schema\": \"bimanual-plan/1\",\n  oops\n}").unwrap();
+    match read_plan(&f).unwrap_err() {
+        PlanFileError::Json { path, line, .. } => {
+            assert_eq!(path, f);
+            assert_eq!(line, 3);
+        }
+        e => panic!("{e}"),
+    }
+    let e = read_plan(d.join("none.json")).unwrap_err();
+    assert!(e.to_string().contains("none.json"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
