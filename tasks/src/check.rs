@@ -16,17 +16,19 @@
 //! Exemptions (`movement.exempt`): a `grasped` object is not an obstacle of any sphere in the
 //! final part of the movement where the fingers close on it (normalised time of the last segment
 //! above [`GRASP_TAU`]) and is checked before; a `carried` object is never an obstacle; a
-//! `support` object is not an obstacle of the carried object's spheres (the arm's spheres are
+//! `released` object (held by the other hand, just let go of by the moving one) is exempt for
+//! the spheres of the moving arm while the first segment's normalised time is below
+//! `1 - GRASP_TAU`, and so is a `grasped` object held by the other hand where the grasp closes;
+//! a `support` object is not an obstacle of the carried object's spheres (the arm's spheres are
 //! checked against it).
 //!
 //! Collisions between samples of the planner's grid are reported as they are found: the planner
 //! constrains only its samples (aros-facts.md, "Sampled time lets collisions through").
 
 use crate::kin::SPHERE_NAMES;
-use crate::plan::{CarriedOut, MovementOut, Plan, SegmentOut};
-use crate::trajectory::{bounce, direct, joint_at};
+use crate::plan::Plan;
 use robot_model::distance::point_ellipsoid;
-use robot_model::{Arm, Ellipsoid, Robot, Torso, N_JOINTS};
+use robot_model::{Arm, Robot, Torso, N_JOINTS};
 use serde::Serialize;
 use std::fmt;
 
@@ -43,298 +45,10 @@ pub const PENETRATION_TOLERANCE: f64 = 1e-6;
 /// A grasped object is exempt where the last segment's normalised time exceeds this.
 pub const GRASP_TAU: f64 = 0.8;
 
-/// A plan that cannot be checked: the field at fault and what is wrong with it, e.g.
-/// `movements[2].segments[0].thetaf has 9 values, expected 11`.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{field} {problem}")]
-pub struct MalformedPlan {
-    /// The field's path in the plan, e.g. `movements[2].segments[0].thetaf`.
-    pub field: String,
-    /// What is wrong.
-    pub problem: String,
-}
+mod validate;
 
-fn bad(field: impl Into<String>, problem: impl Into<String>) -> MalformedPlan {
-    MalformedPlan {
-        field: field.into(),
-        problem: problem.into(),
-    }
-}
-
-fn finite(field: &str, x: f64) -> Result<f64, MalformedPlan> {
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(bad(field, format!("is {x}, expected a finite number")))
-    }
-}
-
-fn finite3(field: &str, v: [f64; 3]) -> Result<[f64; 3], MalformedPlan> {
-    for (i, &x) in v.iter().enumerate() {
-        finite(&format!("{field}[{i}]"), x)?;
-    }
-    Ok(v)
-}
-
-fn posture(field: &str, v: &[f64]) -> Result<[f64; N_JOINTS], MalformedPlan> {
-    if v.len() != N_JOINTS {
-        return Err(bad(
-            field,
-            format!("has {} values, expected {N_JOINTS}", v.len()),
-        ));
-    }
-    let mut q = [0.0; N_JOINTS];
-    for (i, &x) in v.iter().enumerate() {
-        q[i] = finite(&format!("{field}[{i}]"), x)?;
-    }
-    Ok(q)
-}
-
-/// A validated target pose.
-#[derive(Clone, Debug)]
-pub(crate) struct Target {
-    pub x_tar: [f64; 3],
-    /// Unit.
-    pub z_tar: [f64; 3],
-    pub d_ho: f64,
-}
-
-/// A validated segment.
-#[derive(Clone, Debug)]
-pub(crate) struct Seg {
-    pub t_start: f64,
-    pub td: f64,
-    pub tb: f64,
-    pub theta0: [f64; N_JOINTS],
-    pub thetaf: [f64; N_JOINTS],
-    pub thetab: Option<[f64; N_JOINTS]>,
-    pub target: Option<Target>,
-}
-
-impl Seg {
-    fn parse(f: &str, s: &SegmentOut) -> Result<Self, MalformedPlan> {
-        let td = finite(&format!("{f}.td"), s.td)?;
-        if td <= 0.0 {
-            return Err(bad(format!("{f}.td"), format!("is {td}, expected > 0")));
-        }
-        let tb = finite(&format!("{f}.tb"), s.tb)?;
-        if !(tb > 0.0 && tb < 1.0) {
-            return Err(bad(
-                format!("{f}.tb"),
-                format!("is {tb}, expected in (0, 1)"),
-            ));
-        }
-        let target = match &s.target {
-            None => None,
-            Some(t) => {
-                let z = finite3(&format!("{f}.target.z_tar"), t.z_tar)?;
-                let n = (z[0] * z[0] + z[1] * z[1] + z[2] * z[2]).sqrt();
-                if n < 1e-12 {
-                    return Err(bad(format!("{f}.target.z_tar"), "is the zero vector"));
-                }
-                Some(Target {
-                    x_tar: finite3(&format!("{f}.target.x_tar"), t.x_tar)?,
-                    z_tar: [z[0] / n, z[1] / n, z[2] / n],
-                    d_ho: finite(&format!("{f}.target.d_ho"), t.d_ho)?,
-                })
-            }
-        };
-        Ok(Self {
-            t_start: finite(&format!("{f}.t_start"), s.t_start)?,
-            td,
-            tb,
-            theta0: posture(&format!("{f}.theta0"), &s.theta0)?,
-            thetaf: posture(&format!("{f}.thetaf"), &s.thetaf)?,
-            thetab: match &s.thetab {
-                Some(b) => Some(posture(&format!("{f}.thetab"), b)?),
-                None => None,
-            },
-            target,
-        })
-    }
-
-    /// The posture at normalised time `tau` (eqs. 3 to 5).
-    pub fn posture(&self, tau: f64) -> [f64; N_JOINTS] {
-        let g = direct(tau);
-        let (b, thetab) = match &self.thetab {
-            Some(b) => (bounce(tau, self.tb), *b),
-            None => (0.0, self.theta0),
-        };
-        std::array::from_fn(|j| joint_at(self.theta0[j], self.thetaf[j], thetab[j], g, b))
-    }
-}
-
-/// A validated carried object.
-#[derive(Clone, Debug)]
-pub(crate) struct Carried {
-    pub name: String,
-    pub local: Vec<[f64; 3]>,
-    pub radius: f64,
-}
-
-fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, MalformedPlan> {
-    if c.arm != arm {
-        return Err(bad(
-            format!("{f}.arm"),
-            format!("is `{}`, expected `{arm}`", c.arm),
-        ));
-    }
-    let radius = finite(&format!("{f}.radius"), c.radius)?;
-    if radius < 0.0 {
-        return Err(bad(
-            format!("{f}.radius"),
-            format!("is {radius}, expected >= 0"),
-        ));
-    }
-    let mut local = Vec::with_capacity(c.local_centres.len());
-    for (i, p) in c.local_centres.iter().enumerate() {
-        local.push(finite3(&format!("{f}.local_centres[{i}]"), *p)?);
-    }
-    Ok(Carried {
-        name: c.object.clone(),
-        local,
-        radius,
-    })
-}
-
-fn parse_arm(f: &str, s: &str) -> Result<Arm, MalformedPlan> {
-    match s {
-        "left" => Ok(Arm::Left),
-        "right" => Ok(Arm::Right),
-        other => Err(bad(f, format!("is `{other}`, expected `left` or `right`"))),
-    }
-}
-
-/// A validated movement.
-#[derive(Clone, Debug)]
-pub(crate) struct Mov {
-    pub index: usize,
-    pub name: String,
-    pub arm: Arm,
-    pub idle: [f64; N_JOINTS],
-    pub segs: Vec<Seg>,
-    pub carried: Option<Carried>,
-    pub idle_carried: Option<Carried>,
-    /// Scene objects with their exemption (`grasped`, `support`) if any; `carried` ones are
-    /// left out.
-    pub scene: Vec<(String, Ellipsoid, Option<String>)>,
-}
-
-impl Mov {
-    /// Validates movement `k` (0-based position in the plan).
-    pub fn parse(k: usize, m: &MovementOut) -> Result<Self, MalformedPlan> {
-        let f = format!("movements[{k}]");
-        let arm = parse_arm(&format!("{f}.arm"), &m.arm)?;
-        let other = match arm {
-            Arm::Left => "right",
-            Arm::Right => "left",
-        };
-        if m.segments.is_empty() {
-            return Err(bad(format!("{f}.segments"), "is empty"));
-        }
-        let mut segs = Vec::with_capacity(m.segments.len());
-        for (s, seg) in m.segments.iter().enumerate() {
-            let seg = Seg::parse(&format!("{f}.segments[{s}]"), seg)?;
-            if let Some(prev) = segs.last() {
-                let prev: &Seg = prev;
-                if seg.t_start < prev.t_start {
-                    return Err(bad(
-                        format!("{f}.segments[{s}].t_start"),
-                        "is before the previous segment's",
-                    ));
-                }
-            }
-            segs.push(seg);
-        }
-        for (e, (name, reason)) in m.exempt.iter().enumerate() {
-            if !matches!(reason.as_str(), "grasped" | "carried" | "support") {
-                return Err(bad(
-                    format!("{f}.exempt[{e}]"),
-                    format!("has the reason `{reason}` of `{name}`, expected `grasped`, `carried` or `support`"),
-                ));
-            }
-        }
-        let mut scene = Vec::new();
-        for (o, obj) in m.scene.iter().enumerate() {
-            let g = format!("{f}.scene[{o}]");
-            let centre = finite3(&format!("{g}.centre"), obj.centre)?;
-            let semi = finite3(&format!("{g}.semi_axes"), obj.semi_axes)?;
-            if semi.iter().any(|&s| s <= 0.0) {
-                return Err(bad(format!("{g}.semi_axes"), "has a value <= 0"));
-            }
-            let euler = finite3(&format!("{g}.euler"), obj.euler)?;
-            let reason = m
-                .exempt
-                .iter()
-                .find(|(n, _)| *n == obj.name)
-                .map(|(_, r)| r.clone());
-            if reason.as_deref() == Some("carried") {
-                continue;
-            }
-            let shape = Ellipsoid {
-                centre,
-                semi_axes: semi,
-                euler,
-            };
-            scene.push((obj.name.clone(), shape, reason));
-        }
-        Ok(Self {
-            index: m.index,
-            name: m.name.clone(),
-            arm,
-            idle: posture(&format!("{f}.idle_posture"), &m.idle_posture)?,
-            segs,
-            carried: match &m.carried {
-                Some(c) => Some(parse_carried(&format!("{f}.carried"), c, &m.arm)?),
-                None => None,
-            },
-            idle_carried: match &m.idle_carried {
-                Some(c) => Some(parse_carried(&format!("{f}.idle_carried"), c, other)?),
-                None => None,
-            },
-            scene,
-        })
-    }
-
-    /// Start time and duration of the movement (s).
-    pub fn span(&self) -> (f64, f64) {
-        let t0 = self.segs[0].t_start;
-        let t1 = self
-            .segs
-            .iter()
-            .map(|s| s.t_start + s.td)
-            .fold(f64::NEG_INFINITY, f64::max);
-        (t0, t1 - t0)
-    }
-
-    /// The moving arm's posture at time `t` (s): the last segment started by `t`, its
-    /// normalised time clamped to [0, 1].
-    pub fn posture_at(&self, t: f64) -> [f64; N_JOINTS] {
-        let seg = self
-            .segs
-            .iter()
-            .rev()
-            .find(|s| s.t_start <= t + 1e-12)
-            .unwrap_or(&self.segs[0]);
-        seg.posture(((t - seg.t_start) / seg.td).clamp(0.0, 1.0))
-    }
-}
-
-/// Validates the whole plan (schema aside) and returns its movements.
-pub(crate) fn parse_plan(plan: &Plan) -> Result<Vec<Mov>, MalformedPlan> {
-    finite("table_height", plan.table_height)?;
-    if plan.settings.n_t == 0 || plan.settings.n_t > 100_000 {
-        return Err(bad(
-            "settings.n_t",
-            format!("is {}, expected 1 to 100000", plan.settings.n_t),
-        ));
-    }
-    plan.movements
-        .iter()
-        .enumerate()
-        .map(|(k, m)| Mov::parse(k, m))
-        .collect()
-}
+pub use validate::MalformedPlan;
+pub(crate) use validate::{parse_plan, Carried, Mov};
 
 /// Signed clearance of a sphere from the torso's elliptic cylinder (mm): the exact distance in
 /// the xy-plane from the centre to the ellipse (the root-find of
@@ -600,6 +314,13 @@ fn check_movement(
             let q = seg.posture(tau);
             check_joints(&mut rec, model, mov.arm.key(), &q, t, &mut margin);
             let grasp_exempt = s == last && tau > GRASP_TAU;
+            // The mirror image for an object the moving hand lets go of (in the other hand).
+            let release_exempt = s == 0 && tau < 1.0 - GRASP_TAU;
+            let idle_object_exempt = match mov.idle_carried_reason.as_deref() {
+                Some("grasped") => grasp_exempt,
+                Some("released") => release_exempt,
+                _ => false,
+            };
             let mut pair = |sphere: &str, obstacle: &str, c: f64| {
                 if best.as_ref().is_none_or(|b| c < b.clearance) {
                     best = Some(MinClearance {
@@ -627,7 +348,10 @@ fn check_movement(
                         pair(&name, oname, e.exact_clearance(p, r));
                     }
                 }
-                for (iname, ip, ir, _) in &idle {
+                for (iname, ip, ir, idle_is_carried) in &idle {
+                    if *idle_is_carried && idle_object_exempt {
+                        continue;
+                    }
                     let d =
                         ((p[0] - ip[0]).powi(2) + (p[1] - ip[1]).powi(2) + (p[2] - ip[2]).powi(2))
                             .sqrt();
@@ -649,14 +373,14 @@ fn check_movement(
             let a = (c / xn).clamp(-1.0, 1.0).acos().to_degrees();
             pos_err = Some(pos_err.map_or(e, |p| p.max(e)));
             ori_err = Some(ori_err.map_or(a, |p| p.max(a)));
-            if !(e <= POSITION_TOLERANCE) {
+            if e.is_nan() || e > POSITION_TOLERANCE {
                 let what = format!(
                     "segment {} grasp point off x_tar (tolerance {POSITION_TOLERANCE} mm)",
                     s + 1
                 );
                 rec.record(t, ViolationKind::TargetPosition, what, e);
             }
-            if !(a <= ORIENTATION_TOLERANCE_DEG) {
+            if a.is_nan() || a > ORIENTATION_TOLERANCE_DEG {
                 let what = format!(
                     "segment {} x7 off z_tar (tolerance {ORIENTATION_TOLERANCE_DEG} deg)",
                     s + 1

@@ -23,6 +23,8 @@ pub struct TorsoRows {
     pub kin: Arc<ArmKin>,
     /// The torso's elliptic cylinder.
     pub torso: Torso,
+    /// Extra clearance (mm) added to every sphere's radius.
+    pub margin: f64,
 }
 
 impl Block for TorsoRows {
@@ -30,7 +32,7 @@ impl Block for TorsoRows {
         let q = self.kin.posture(step(index), x);
         let p = self.kin.spheres(&q);
         for ((o, c), r) in out.iter_mut().zip(&p).zip(self.kin.radii()) {
-            *o = self.torso.row(c, r);
+            *o = self.torso.row(c, r + self.margin);
         }
     }
 }
@@ -41,6 +43,8 @@ pub struct TableRows {
     pub kin: Arc<ArmKin>,
     /// Height of the table top in W (mm).
     pub height: f64,
+    /// Extra clearance (mm) added to every sphere's radius.
+    pub margin: f64,
 }
 
 impl Block for TableRows {
@@ -48,7 +52,7 @@ impl Block for TableRows {
         let q = self.kin.posture(step(index), x);
         let p = self.kin.spheres(&q);
         for ((o, c), r) in out.iter_mut().zip(&p).zip(self.kin.radii()) {
-            *o = table_row(c, r, self.height);
+            *o = table_row(c, r + self.margin, self.height);
         }
     }
 }
@@ -93,6 +97,8 @@ pub struct OtherArmRows {
     pub other: Vec<[f64; 3]>,
     /// Their radii.
     pub other_radii: Vec<f64>,
+    /// Extra clearance (mm) between the spheres.
+    pub margin: f64,
 }
 
 impl Block for OtherArmRows {
@@ -104,7 +110,8 @@ impl Block for OtherArmRows {
         for (k, c) in p.iter().enumerate() {
             for (j, o) in self.other.iter().enumerate() {
                 let d = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
-                out[k * no + j] = -(dot(d, d)).sqrt() + (radii[k] + self.other_radii[j]);
+                out[k * no + j] =
+                    -(dot(d, d)).sqrt() + (radii[k] + self.other_radii[j] + self.margin);
             }
         }
     }

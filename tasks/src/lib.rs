@@ -12,6 +12,7 @@ pub mod kin;
 pub mod plan;
 pub mod plots;
 pub mod problems;
+pub mod regress;
 pub mod scenario;
 pub mod sequence;
 pub mod solver_setup;

@@ -49,6 +49,8 @@ pub struct SettingsOut {
     pub target_clearance: Vec<(f64, f64)>,
     /// Margin inside the arm joint limits (rad).
     pub limit_margin: f64,
+    /// Extra clearance of the sampled rows of bounce problems (mm).
+    pub sample_margin: f64,
 }
 
 /// A scene object: an ellipsoid.

@@ -48,6 +48,9 @@ pub enum PlotError {
 }
 
 type Res = Result<(), Box<dyn Error>>;
+type Drawer<'x> = Box<dyn Fn(&Area) -> Res + 'x>;
+/// Circles: centre in W, radius (mm).
+type Circles = Vec<([f64; 3], f64)>;
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
@@ -69,7 +72,7 @@ pub fn write_plots(plan: &Plan, robot: &Robot, dir: &Path) -> Result<Vec<PathBuf
     for mov in &movs {
         let p = profile(mov, robot, SAMPLES_PER_SEGMENT);
         let title = format!("Movement {} ({})", mov.index, mov.name);
-        let plots: [(&str, (u32, u32), Box<dyn Fn(&Area) -> Res>); 4] = [
+        let plots: [(&str, (u32, u32), Drawer); 4] = [
             (
                 "hand_path",
                 (1200, 620),
@@ -334,7 +337,7 @@ fn arm_circles(
     arm: Arm,
     q: &[f64; 11],
     carried: Option<&crate::check::Carried>,
-) -> (Vec<([f64; 3], f64)>, Vec<([f64; 3], f64)>) {
+) -> (Circles, Circles) {
     let pose = robot.arm(arm).forward(q);
     let spheres = (0..robot_model::N_SPHERES)
         .map(|k| (pose.spheres[k], pose.radii[k]))

@@ -34,6 +34,14 @@ pub struct PlannerSettings {
     pub target_clearance: Vec<(f64, f64)>,
     /// Solutions keep this far inside the arm's joint limits (rad; HUMP keeps 1 degree).
     pub limit_margin: f64,
+    /// Extra clearance (mm) of the torso, table and other-arm rows of a bounce problem: its
+    /// rows hold only at the samples, and between two samples a sphere can dip a little
+    /// (aros-facts.md: 0.03 mm into the table at N_T = 20; 0.04 mm seen here in movement 1).
+    /// 0.1 mm covers that at N_T = 20, as `bimanual check` verifies at ten times the
+    /// resolution. (1 mm made Ipopt end P3b of the toy-vehicle task 1e-6 outside a table row
+    /// with its default bound relaxation, or at a far worse optimum without it.) A choice of
+    /// this project.
+    pub sample_margin: f64,
 }
 
 impl Default for PlannerSettings {
@@ -47,6 +55,7 @@ impl Default for PlannerSettings {
             obstacle_clearance: 5.0,
             target_clearance: vec![(0.8, 50.0)],
             limit_margin: 1f64.to_radians(),
+            sample_margin: 0.1,
         }
     }
 }
@@ -74,6 +83,9 @@ impl PlannerSettings {
         }
         if !(self.obstacle_clearance >= 0.0 && self.obstacle_clearance.is_finite()) {
             return Err(bad("obstacle_clearance", self.obstacle_clearance));
+        }
+        if !(self.sample_margin >= 0.0 && self.sample_margin < 100.0) {
+            return Err(bad("sample_margin", self.sample_margin));
         }
         if !(self.limit_margin >= 0.0 && self.limit_margin < 0.2) {
             return Err(bad("limit_margin", self.limit_margin));
@@ -212,6 +224,7 @@ fn add_collisions(
     settings: &PlannerSettings,
     blocks: IndexSet,
     x: Sel,
+    margin: f64,
 ) -> Result<(), PlanError> {
     let bd = blocks.dims().len();
     let spheres = sphere_set(kin);
@@ -223,6 +236,7 @@ fn add_collisions(
         TorsoRows {
             kin: kin.clone(),
             torso: robot.torso.clone(),
+            margin,
         },
     )
     .block_dims(bd)
@@ -235,6 +249,7 @@ fn add_collisions(
         TableRows {
             kin: kin.clone(),
             height: robot.table_height,
+            margin,
         },
     )
     .block_dims(bd)
@@ -286,6 +301,7 @@ fn add_collisions(
                 kin: kin.clone(),
                 other: setting.other.spheres.clone(),
                 other_radii: setting.other.radii.clone(),
+                margin,
             },
         )
         .block_dims(bd)
@@ -422,6 +438,7 @@ pub fn final_posture(
         settings,
         IndexSet::scalar(),
         theta.all(),
+        0.0,
     )?;
     Ok(m)
 }
@@ -500,6 +517,7 @@ pub fn bounce_posture(
         settings,
         IndexSet::range("i", 1..=n_t),
         theta.all(),
+        settings.sample_margin,
     )?;
     if let Some(tc) = target {
         let clearance: Vec<f64> = taus.iter().map(|&t| tc.at(t).unwrap_or(0.0)).collect();

@@ -68,6 +68,16 @@ struct RawScenario {
     objects: Vec<RawObject>,
     #[serde(default)]
     movements: Vec<RawMovement>,
+    #[serde(default)]
+    start: RawStart,
+}
+
+/// Start postures in degrees (11 joints each); the home postures when absent.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStart {
+    right_deg: Option<Vec<f64>>,
+    left_deg: Option<Vec<f64>>,
 }
 
 fn default_robot() -> String {
@@ -86,6 +96,7 @@ struct RawSettings {
     obstacle_clearance: f64,
     target_clearance: Vec<[f64; 2]>,
     limit_margin_deg: f64,
+    sample_margin: f64,
     costs_final: Vec<String>,
     costs_bounce: Vec<String>,
 }
@@ -103,6 +114,7 @@ impl Default for RawSettings {
             obstacle_clearance: d.obstacle_clearance,
             target_clearance: d.target_clearance.iter().map(|&(a, b)| [a, b]).collect(),
             limit_margin_deg: d.limit_margin.to_degrees(),
+            sample_margin: d.sample_margin,
             costs_final: vec!["joint_displacement".into()],
             costs_bounce: vec!["joint_displacement".into()],
         }
@@ -267,7 +279,8 @@ pub struct Scenario {
     pub path: String,
     /// The robot.
     pub robot: Robot,
-    /// The robot file as given (`builtin:aros` for the shipped one).
+    /// The robot file, resolved against the scenario's folder (`builtin:aros` for the shipped
+    /// one).
     pub robot_source: String,
     /// Planner settings.
     pub settings: PlannerSettings,
@@ -281,6 +294,8 @@ pub struct Scenario {
     pub objects: Vec<SceneObject>,
     /// The movements.
     pub movements: Vec<MovementSpec>,
+    /// Start postures (rad) of the right and the left arm.
+    pub start: [[f64; robot_model::N_JOINTS]; 2],
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -318,14 +333,15 @@ impl Scenario {
             field,
             message,
         };
-        let robot = if raw.robot == "builtin:aros" {
-            Robot::aros()
+        let (robot, robot_source) = if raw.robot == "builtin:aros" {
+            (Robot::aros(), raw.robot.clone())
         } else {
             let p = dir.map_or_else(|| PathBuf::from(&raw.robot), |d| d.join(&raw.robot));
-            Robot::from_file(&p).map_err(|source| ScenarioError::Robot {
+            let robot = Robot::from_file(&p).map_err(|source| ScenarioError::Robot {
                 path: path.to_string(),
                 source,
-            })?
+            })?;
+            (robot, p.display().to_string())
         };
         let s = &raw.settings;
         let pose_mode = match s.pose_mode.as_str() {
@@ -347,6 +363,7 @@ impl Scenario {
             obstacle_clearance: s.obstacle_clearance,
             target_clearance: s.target_clearance.iter().map(|p| (p[0], p[1])).collect(),
             limit_margin: s.limit_margin_deg.to_radians(),
+            sample_margin: s.sample_margin,
         };
         settings
             .validate()
@@ -411,11 +428,23 @@ impl Scenario {
                 "the scenario has no movement".into(),
             ));
         }
+        let mut start = [robot.arm(Arm::Right).home(), robot.arm(Arm::Left).home()];
+        for (slot, arm, given) in [
+            (0, Arm::Right, &raw.start.right_deg),
+            (1, Arm::Left, &raw.start.left_deg),
+        ] {
+            if let Some(deg) = given {
+                let field = format!("start.{}_deg", arm.key());
+                start[slot] =
+                    start_posture(&robot, arm, deg, &objects).map_err(|m| invalid(field, m))?;
+            }
+        }
         Ok(Scenario {
+            start,
             name: raw.name,
             path: path.to_string(),
             robot,
-            robot_source: raw.robot,
+            robot_source,
             settings,
             costs_final: s.costs_final.clone(),
             costs_bounce: s.costs_bounce.clone(),
@@ -427,6 +456,65 @@ impl Scenario {
             movements,
         })
     }
+}
+
+/// A start posture in degrees: 11 finite values within the arm's limits, and collision-free
+/// (exact clearances of its spheres from the torso, the table and every object).
+fn start_posture(
+    robot: &Robot,
+    arm: Arm,
+    deg: &[f64],
+    objects: &[SceneObject],
+) -> Result<[f64; robot_model::N_JOINTS], String> {
+    let n = robot_model::N_JOINTS;
+    if deg.len() != n {
+        return Err(format!("has {} values, expected {n}", deg.len()));
+    }
+    let model = robot.arm(arm);
+    let (lo, hi) = (model.lower(), model.upper());
+    let mut q = [0.0; robot_model::N_JOINTS];
+    for j in 0..n {
+        let v = deg[j].to_radians();
+        if !(v >= lo[j] - 1e-12 && v <= hi[j] + 1e-12) {
+            return Err(format!(
+                "joint {} is {} deg, outside its limits [{:.2}, {:.2}] deg",
+                j + 1,
+                deg[j],
+                lo[j].to_degrees(),
+                hi[j].to_degrees()
+            ));
+        }
+        q[j] = v;
+    }
+    let names = crate::kin::SPHERE_NAMES;
+    let radii = model.sphere_radii();
+    for (k, c) in model.sphere_centres(&q).iter().enumerate() {
+        let r = radii[k];
+        let torso = crate::check::torso_clearance(&robot.torso, *c, r);
+        if torso < 0.0 {
+            return Err(format!(
+                "sphere `{}` is {:.1} mm inside the torso",
+                names[k], -torso
+            ));
+        }
+        let table = c[2] - r - robot.table_height;
+        if table < 0.0 {
+            return Err(format!(
+                "sphere `{}` is {:.1} mm below the table top",
+                names[k], -table
+            ));
+        }
+        for o in objects {
+            let d = o.shape.exact_clearance(*c, r);
+            if d < 0.0 {
+                return Err(format!(
+                    "sphere `{}` is {:.1} mm inside object `{}`",
+                    names[k], -d, o.name
+                ));
+            }
+        }
+    }
+    Ok(q)
 }
 
 fn finite_positive(what: &str, v: Option<f64>) -> Result<f64, String> {

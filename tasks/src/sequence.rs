@@ -59,6 +59,9 @@ fn other(arm: Arm) -> Arm {
 pub trait Progress {
     /// A problem is about to be solved.
     fn start(&mut self, _problem: &str, _n: usize, _m: usize) {}
+    /// The problem itself, before the planner's solver solves it (for running other solvers on
+    /// the same problem).
+    fn problem(&mut self, _p: &Problem) {}
     /// A problem was solved.
     fn done(&mut self, _row: &ProblemOut) {}
 }
@@ -114,6 +117,7 @@ impl Planner<'_> {
         p: &Problem,
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         self.progress.start(name, p.n(), p.m());
+        self.progress.problem(p);
         let r = self
             .solver
             .solve(p, &Start::of(p), &mut backends::NoObserver)
@@ -162,7 +166,7 @@ impl Planner<'_> {
                 .unwrap_or_else(|| ("-".into(), r.max_violation()));
             return Err(PlanError::Unsolved {
                 problem: name.to_string(),
-                status: r.status.to_string(),
+                status: format!("{}; {}", r.status, r.native_status),
                 family,
                 violation,
             });
@@ -306,7 +310,7 @@ pub fn plan(
 ) -> Result<Plan, PlanError> {
     let robot = &sc.robot;
     let mut world = World {
-        posture: [robot.arm(Arm::Right).home(), robot.arm(Arm::Left).home()],
+        posture: sc.start,
         objects: sc
             .objects
             .iter()
@@ -345,6 +349,7 @@ pub fn plan(
             obstacle_clearance: s.obstacle_clearance,
             target_clearance: s.target_clearance.clone(),
             limit_margin: s.limit_margin,
+            sample_margin: s.sample_margin,
         },
         scene: scene0,
         movements,
@@ -379,12 +384,12 @@ impl Planner<'_> {
             .filter(|o| o.holds.is_empty())
             .map(|o| object_out(&o.object))
             .collect();
-        let carried_now = world.held_by(arm).into_iter().find_map(|i| {
+        let mut carried_now = world.held_by(arm).into_iter().find_map(|i| {
             world
                 .hold(i, arm)
                 .map(|h| carried_out(&world.objects[i].object.name, h))
         });
-        let idle_carried_now = world.held_by(other(arm)).into_iter().find_map(|i| {
+        let mut idle_carried_now = world.held_by(other(arm)).into_iter().find_map(|i| {
             world
                 .hold(i, other(arm))
                 .map(|h| carried_out(&world.objects[i].object.name, h))
@@ -594,6 +599,13 @@ impl Planner<'_> {
                 for &i in &released {
                     exempt.push((world.objects[i].object.name.clone(), "released".into()));
                 }
+                // During the movement the hand holds nothing; the other hand holds what it let go.
+                carried_now = None;
+                idle_carried_now = released.first().and_then(|&i| {
+                    world
+                        .hold(i, other(arm))
+                        .map(|h| carried_out(&world.objects[i].object.name, h))
+                });
                 let nb = format!("P{index}b");
                 let pb =
                     bounce_posture(&nb, robot, &setting, &thetaf, true, tc.as_ref(), settings)?

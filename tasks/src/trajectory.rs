@@ -33,6 +33,11 @@ pub fn direct(tau: f64) -> f64 {
 /// assert!(tasks::trajectory::bounce(1.0, 0.5).abs() < 1e-15);
 /// ```
 pub fn bounce(tau: f64, tb: f64) -> f64 {
+    // Exactly 0 at both ends (sin^2(pi) is 1.5e-32 in floating point), so that a movement ends
+    // exactly at its final posture.
+    if tau <= 0.0 || tau >= 1.0 {
+        return 0.0;
+    }
     let v = -std::f64::consts::LN_2 / tb.ln();
     let s = (std::f64::consts::PI * tau.powf(v)).sin();
     s * s

@@ -31,6 +31,7 @@ fn plan(delta: [f64; 4], bounce: Option<[f64; 4]>) -> Plan {
             obstacle_clearance: 5.0,
             target_clearance: vec![(0.8, 50.0)],
             limit_margin: 0.0,
+            sample_margin: 1.0,
         },
         scene: vec![],
         movements: vec![MovementOut {

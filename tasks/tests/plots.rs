@@ -38,6 +38,7 @@ fn plan() -> Plan {
             obstacle_clearance: 5.0,
             target_clearance: vec![(0.8, 50.0)],
             limit_margin: 0.0,
+            sample_margin: 1.0,
         },
         scene: vec![],
         movements: vec![MovementOut {
@@ -155,7 +156,7 @@ fn the_four_plots_are_written_as_labelled_svg() {
         assert!(text.matches("<polyline").count() + text.matches("<polygon").count() >= 2);
     }
     // No temporary file is left.
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count() >= 4, true);
+    assert!(std::fs::read_dir(&dir).unwrap().count() >= 4);
     for e in std::fs::read_dir(&dir).unwrap() {
         assert!(!e.unwrap().file_name().to_string_lossy().contains(".tmp."));
     }

@@ -8,6 +8,12 @@ use std::ops::ControlFlow;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
+/// Ipopt's own constraint tolerance, as a share of the model's recheck tolerance: Ipopt stops
+/// when its violation (of bounds it has relaxed by `bound_relax_factor`) is under
+/// `constr_viol_tol`, and a point just at that limit can fail the model's recheck by a hair
+/// (seen: 1.007e-6 against 1e-6 on a bounce problem). A tenth leaves that margin.
+const CONSTR_VIOL_SHARE: f64 = 0.1;
+
 use nlp_core::{EvalError, Multipliers, Problem};
 
 use super::sys::*;
@@ -267,7 +273,17 @@ fn typed_options(s: &IpoptSettings, warm: bool) -> Vec<(&'static str, OptionValu
         ("max_iter", Int(s.max_iter as i32)),
         (
             "constr_viol_tol",
-            Num(s.constr_viol_tol.unwrap_or(s.feasibility_tol)),
+            Num(s
+                .constr_viol_tol
+                .unwrap_or(CONSTR_VIOL_SHARE * s.feasibility_tol)),
+        ),
+        // Ipopt's "acceptable" stop allows a violation of 1e-2 by default: no point the model
+        // would reject should count as acceptable.
+        (
+            "acceptable_constr_viol_tol",
+            Num(s
+                .constr_viol_tol
+                .unwrap_or(CONSTR_VIOL_SHARE * s.feasibility_tol)),
         ),
         (
             "hessian_approximation",

@@ -65,10 +65,10 @@ pub struct IpoptSettings {
     pub mu_strategy: MuStrategy,
     /// The tolerance on the model's recomputed violation at the returned point above which a
     /// reported success becomes [`crate::Status::ReportedSuccessButInfeasible`] (default 1e-6).
-    /// Unless `constr_viol_tol` is given, it is also passed to Ipopt as `constr_viol_tol`
+    /// Unless `constr_viol_tol` is given, a tenth of it is passed to Ipopt as `constr_viol_tol`
     /// (Ipopt's own default is 1e-4, looser than this check).
     pub feasibility_tol: f64,
-    /// Ipopt's absolute constraint-violation tolerance (`constr_viol_tol`); `None`: use
+    /// Ipopt's absolute constraint-violation tolerance (`constr_viol_tol`); `None`: a tenth of
     /// `feasibility_tol`.
     pub constr_viol_tol: Option<f64>,
     /// Any other option, by name, applied after the typed ones (so they win), in order.

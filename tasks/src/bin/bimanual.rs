@@ -36,8 +36,48 @@ enum Command {
         #[arg(long)]
         timings: bool,
     },
+    /// Every available backend on every problem of the scenario (the sequence follows the
+    /// scenario's solver); one table.
+    Compare {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+    },
+    /// Solve every problem and compare optima, statuses and sizes with a golden file; exit
+    /// code 1 on a regression. `--update` records anew.
+    Regress {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// The golden file (JSON).
+        #[arg(long)]
+        golden: PathBuf,
+        /// Write the golden file from this run instead of comparing.
+        #[arg(long)]
+        update: bool,
+    },
+    /// Verify a plan on its own: joint limits, target poses, no collision at ten times the
+    /// planning time resolution with exact distances; exit code 0 only when all hold.
+    Check {
+        /// The plan file (plan.json).
+        plan: PathBuf,
+    },
     /// List the solver backends and whether this build has them.
     Solvers,
+}
+
+/// Runs every available backend on each problem the planner meets.
+struct Comparer {
+    solvers: Vec<Box<dyn backends::Solver>>,
+    tables: Vec<backends::Comparison>,
+}
+
+impl Progress for Comparer {
+    fn start(&mut self, problem: &str, n: usize, m: usize) {
+        eprintln!("comparing on {problem} ({n} variables, {m} rows) ...");
+    }
+    fn problem(&mut self, p: &nlp_core::Problem) {
+        let s: Vec<&dyn backends::Solver> = self.solvers.iter().map(|s| s.as_ref()).collect();
+        self.tables.push(backends::compare(p, &s));
+    }
 }
 
 /// Prints each problem as it is solved, on stderr.
@@ -86,7 +126,74 @@ fn run(cli: Cli) -> Result<()> {
             out,
             timings,
         } => plan_cmd(&scenario, solver.as_deref(), &out, timings),
+        Command::Compare { scenario } => {
+            let sc = Scenario::from_file(&scenario)?;
+            let s = build_solver(&sc.solver, None)?;
+            let mut c = Comparer {
+                solvers: all_solvers()
+                    .into_iter()
+                    .filter(|s| s.available().is_available())
+                    .collect(),
+                tables: Vec::new(),
+            };
+            let result = plan(&sc, s.as_ref(), &mut c);
+            for t in &c.tables {
+                println!("{t}");
+            }
+            result?;
+            Ok(())
+        }
+        Command::Check { plan } => check_cmd(&plan),
+        Command::Regress {
+            scenario,
+            golden,
+            update,
+        } => regress_cmd(&scenario, &golden, update),
     }
+}
+
+fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: bool) -> Result<()> {
+    use tasks::regress::{compare, Golden, Tolerances, GOLDEN_SCHEMA};
+    let sc = Scenario::from_file(scenario)?;
+    let s = build_solver(&sc.solver, None)?;
+    let old: Option<Golden> = if update && !golden.exists() {
+        None
+    } else {
+        let text = std::fs::read_to_string(golden)
+            .with_context(|| format!("cannot read golden file {}", golden.display()))?;
+        let g: Golden = serde_json::from_str(&text)
+            .with_context(|| format!("golden file {} is not valid", golden.display()))?;
+        if g.schema != GOLDEN_SCHEMA {
+            anyhow::bail!(
+                "golden file {}: schema `{}`, expected `{GOLDEN_SCHEMA}`",
+                golden.display(),
+                g.schema
+            );
+        }
+        Some(g)
+    };
+    let p = plan(&sc, s.as_ref(), &mut Printer { timings: false })?;
+    if update {
+        let tol = old.map_or_else(Tolerances::default, |g| g.tolerances);
+        tasks::io::write_json_atomic(golden, &Golden::of(&p, tol))
+            .with_context(|| format!("cannot write {}", golden.display()))?;
+        println!("recorded {}", golden.display());
+        return Ok(());
+    }
+    let Some(g) = old else {
+        unreachable!("read above when not updating")
+    };
+    let r = compare(&g, &p);
+    print!("{r}");
+    if !r.passed() {
+        anyhow::bail!(
+            "{} regression(s) against {}",
+            r.failures.len(),
+            golden.display()
+        );
+    }
+    println!("no regression against {}", golden.display());
+    Ok(())
 }
 
 fn plan_cmd(
@@ -125,5 +232,27 @@ fn plan_cmd(
     tasks::io::write_json_atomic(&file, &p)
         .with_context(|| format!("cannot write {}", file.display()))?;
     println!("wrote {}", file.display());
+    let files = tasks::plots::write_plots(&p, &sc.robot, out).context("cannot write the plots")?;
+    println!("wrote {} plots in {}", files.len(), out.display());
+    for h in tasks::humanlike::humanlike(&p, &sc.robot)? {
+        println!("{h}");
+    }
+    Ok(())
+}
+
+fn check_cmd(path: &std::path::Path) -> Result<()> {
+    let plan = tasks::io::read_plan(path)?;
+    let robot = if plan.robot == "builtin:aros" {
+        robot_model::Robot::aros()
+    } else {
+        robot_model::Robot::from_file(&plan.robot)
+            .with_context(|| format!("robot file `{}` of the plan", plan.robot))?
+    };
+    let report = tasks::check::check_plan(&plan, &robot)?;
+    print!("{report}");
+    if !report.passed() {
+        anyhow::bail!("the plan fails {} check(s)", report.violations.len());
+    }
+    println!("plan {} passes every check", path.display());
     Ok(())
 }

@@ -1,0 +1,163 @@
+//! Scenario files: the shipped one, and each kind of bad input with the message it must give.
+#![allow(clippy::unwrap_used)]
+
+use backends::solver_by_name;
+use tasks::scenario::{MovementKind, Scenario, ScenarioError};
+use tasks::sequence::{plan, Quiet};
+use tasks::PlanError;
+
+const TOY: &str = include_str!("../../scenarios/toy-vehicle.toml");
+
+fn parse(text: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::from_str_at(text, "test.toml", None)
+}
+
+/// A one-movement scenario: the left hand reaches for `column` standing at `(x, y)`.
+fn one_reach(x: f64, y: f64, extra: &str) -> String {
+    format!(
+        r#"
+name = "one"
+{extra}
+[[objects]]
+name = "column"
+shape = "cylinder"
+centre = [{x}, {y}]
+diameter = 90.0
+height = 340.0
+
+[[movements]]
+name = "reach"
+arm = "left"
+kind = "reach_to_grasp"
+object = "column"
+grip = {{ offset = -60.0, x7 = "down" }}
+"#
+    )
+}
+
+#[test]
+fn the_toy_vehicle_scenario_parses() {
+    let sc = parse(TOY).unwrap();
+    assert_eq!(sc.name, "toy-vehicle");
+    assert_eq!(sc.objects.len(), 9);
+    assert_eq!(sc.movements.len(), 5);
+    assert!(matches!(
+        sc.movements[4].kind,
+        MovementKind::TransportPlace { .. }
+    ));
+    // Objects given by [x, y] stand on the table: a column's centre is 170 mm above it.
+    let blue = &sc.objects[0];
+    assert_eq!(blue.shape.centre, [430.0, -620.0, -430.0]);
+    assert_eq!(blue.shape.semi_axes, [45.0, 45.0, 170.0]);
+    assert_eq!(sc.settings.n_t, 20);
+}
+
+#[test]
+fn malformed_toml_gives_line_and_column() {
+    let text = "name = \"x\"\n[settings]\nn_t = \"twenty\"\n";
+    match parse(text).unwrap_err() {
+        ScenarioError::Parse { line, column, .. } => assert_eq!((line, column), (3, 7)),
+        e => panic!("{e}"),
+    }
+    let text = "name = \"x\"\n[settings]\nnt = 3\n";
+    let e = parse(text).unwrap_err();
+    assert!(matches!(e, ScenarioError::Parse { line: 3, .. }), "{e}");
+    assert!(e.to_string().contains("nt"), "{e}");
+    let e = parse("name = \"x\"\nobjects = [\n").unwrap_err();
+    assert!(matches!(e, ScenarioError::Parse { .. }), "{e}");
+}
+
+fn invalid_field(e: ScenarioError) -> String {
+    match e {
+        ScenarioError::Invalid { field, .. } => field,
+        e => panic!("not an Invalid error: {e}"),
+    }
+}
+
+#[test]
+fn unknown_names_are_named() {
+    let text = one_reach(700.0, 700.0, "").replace("object = \"column\"", "object = \"colum\"");
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("unknown object `colum`"), "{e}");
+    assert_eq!(invalid_field(e), "movements[0].object");
+    let text = one_reach(700.0, 700.0, "").replace("arm = \"left\"", "arm = \"middle\"");
+    assert_eq!(invalid_field(parse(&text).unwrap_err()), "movements[0].arm");
+    let text = one_reach(700.0, 700.0, "").replace("reach_to_grasp", "juggle");
+    assert_eq!(
+        invalid_field(parse(&text).unwrap_err()),
+        "movements[0].kind"
+    );
+    let text = one_reach(700.0, 700.0, "[solver]\nname = \"cplex\"\n");
+    assert_eq!(invalid_field(parse(&text).unwrap_err()), "solver.name");
+    let text = one_reach(700.0, 700.0, "[settings]\ncosts_final = [\"elegance\"]\n");
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("elegance"), "{e}");
+    let text = one_reach(700.0, 700.0, "[settings]\ntb = 1.5\n");
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("tb"), "{e}");
+    let text = one_reach(700.0, 700.0, "").replace("diameter = 90.0", "diameter = -90.0");
+    assert_eq!(invalid_field(parse(&text).unwrap_err()), "objects[0]");
+}
+
+#[test]
+fn start_postures_outside_the_limits_or_in_collision_are_refused() {
+    // Joint 1 of the left arm is limited to [-90, 150] degrees.
+    let outside = "[start]\nleft_deg = [170, -78, -106, -95, 43, -64, 132, 0, 70, 70, 70]\n";
+    let e = parse(&one_reach(700.0, 700.0, outside)).unwrap_err();
+    assert!(e.to_string().contains("joint 1 is 170 deg"), "{e}");
+    assert_eq!(invalid_field(e), "start.left_deg");
+    let short = "[start]\nright_deg = [0, 0, 0]\n";
+    assert!(parse(&one_reach(700.0, 700.0, short))
+        .unwrap_err()
+        .to_string()
+        .contains("3 values"));
+    // The home posture with a column standing where the left hand rests.
+    let robot = robot_model::Robot::aros();
+    let left = robot.arm(robot_model::Arm::Left);
+    let palm = left.forward(&left.home()).frames[7].p;
+    let home: Vec<String> = left
+        .home()
+        .iter()
+        .map(|v| format!("{}", v.to_degrees()))
+        .collect();
+    let start = format!("[start]\nleft_deg = [{}]\n", home.join(", "));
+    let text = one_reach(palm[0], palm[1], &start);
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("inside object `column`"), "{e}");
+}
+
+#[test]
+fn a_target_out_of_reach_names_the_violated_family() {
+    // 1.5 m in front of the robot: beyond the arm's 1044 mm reach from the shoulder.
+    let sc = parse(&one_reach(1500.0, 440.0, "")).unwrap();
+    let ipopt = solver_by_name("ipopt").unwrap();
+    match plan(&sc, ipopt.as_ref(), &mut Quiet).unwrap_err() {
+        PlanError::Unsolved {
+            problem,
+            family,
+            violation,
+            ..
+        } => {
+            assert_eq!(problem, "P1a");
+            assert!(family.starts_with("pose["), "{family}");
+            assert!(violation > 100.0, "{violation}");
+        }
+        e => panic!("{e}"),
+    }
+}
+
+#[test]
+fn a_solver_failure_is_an_error() {
+    let sc = parse(&one_reach(
+        725.0,
+        750.0,
+        "[solver]\nname = \"ipopt\"\n[solver.options]\nmax_iter = 2\n",
+    ))
+    .unwrap();
+    let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+    let e = plan(&sc, s.as_ref(), &mut Quiet).unwrap_err();
+    assert!(
+        matches!(&e, PlanError::Unsolved { status, .. } if status.contains("iteration")),
+        "{e}"
+    );
+}

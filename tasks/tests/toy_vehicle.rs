@@ -1,0 +1,151 @@
+//! The paper's task end to end: the shipped scenario is planned, every movement solved, the
+//! optima compared with the recorded golden file, and the plan checked on its own; the CLI's
+//! exit codes and its care for existing output.
+#![allow(clippy::unwrap_used)]
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::OnceLock;
+use tasks::plan::Plan;
+use tasks::regress::{compare, Golden};
+use tasks::scenario::Scenario;
+use tasks::sequence::{plan, Quiet};
+use tasks::solver_setup::build_solver;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The plan, made once for all tests of this binary (about a minute and a half at the test
+/// profile's opt-level).
+fn the_plan() -> &'static Plan {
+    static PLAN: OnceLock<Plan> = OnceLock::new();
+    PLAN.get_or_init(|| {
+        let sc = Scenario::from_file(root().join("scenarios/toy-vehicle.toml")).unwrap();
+        let s = build_solver(&sc.solver, None).unwrap();
+        plan(&sc, s.as_ref(), &mut Quiet).unwrap()
+    })
+}
+
+#[test]
+fn every_movement_kind_is_planned_and_every_problem_solved() {
+    let p = the_plan();
+    let kinds: Vec<&str> = p.movements.iter().map(|m| m.kind.as_str()).collect();
+    assert_eq!(
+        kinds,
+        [
+            "reach_to_grasp",
+            "transport",
+            "reach_to_grasp",
+            "return_home",
+            "transport_place"
+        ]
+    );
+    let names: Vec<&str> = p
+        .movements
+        .iter()
+        .flat_map(|m| m.problems.iter().map(|r| r.name.as_str()))
+        .collect();
+    assert_eq!(
+        names,
+        ["P1a", "P1b", "P2a", "P2b", "P3a", "P3b", "P4b", "P5a_1", "P5a_2", "P5b"]
+    );
+    for r in p.movements.iter().flat_map(|m| &m.problems) {
+        assert_eq!(r.status, "optimal", "{}: {}", r.name, r.native_status);
+        assert!(r.max_violation <= 1e-6, "{}: {}", r.name, r.max_violation);
+    }
+    // The sequence carries state: movement 2 starts where movement 1 ended, and the left arm
+    // carries the column in movements 2 and (released) 4; the right hand carries it in 5.
+    let m1 = &p.movements[0];
+    let m2 = &p.movements[1];
+    assert_eq!(m1.left.last().unwrap(), m2.left.first().unwrap());
+    assert_eq!(m2.carried.as_ref().unwrap().object, "magenta_column");
+    assert!(m1.carried.is_none());
+    assert_eq!(p.movements[4].carried.as_ref().unwrap().arm, "right");
+    // Movement 5 is two segments: the bounce movement, then the direct insertion.
+    assert_eq!(p.movements[4].segments.len(), 2);
+    assert!(p.movements[4].segments[1].thetab.is_none());
+    // The column stands at its new place in the scene after the sequence? It is carried during
+    // movement 5, so it is not in that movement's scene.
+    assert!(!p.movements[4]
+        .scene
+        .iter()
+        .any(|o| o.name == "magenta_column"));
+}
+
+#[test]
+fn optima_match_the_golden_file() {
+    let text = std::fs::read_to_string(root().join("scenarios/toy-vehicle.golden.json")).unwrap();
+    let golden: Golden = serde_json::from_str(&text).unwrap();
+    let r = compare(&golden, the_plan());
+    assert!(r.passed(), "{r}");
+    assert_eq!(r.rows.len(), 10);
+    // And the comparison itself notices a moved optimum.
+    let mut moved = golden.clone();
+    moved.problems[1].objective *= 1.0 + 1e-5;
+    assert!(!compare(&moved, the_plan()).passed());
+}
+
+#[test]
+fn the_plan_passes_its_own_check_and_a_tampered_one_fails() {
+    let dir = std::env::temp_dir().join(format!("bimanual-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("plan.json");
+    tasks::io::write_json_atomic(&file, the_plan()).unwrap();
+    let exe = env!("CARGO_BIN_EXE_bimanual");
+    let ok = Command::new(exe).arg("check").arg(&file).output().unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
+    // Put a box across the left hand's path in movement 1.
+    let mut bad = the_plan().clone();
+    let m = &mut bad.movements[0];
+    let mid = m.hand_path[m.hand_path.len() / 2];
+    m.scene.push(tasks::plan::ObjectOut {
+        name: "intruder".into(),
+        centre: mid,
+        semi_axes: [40.0, 40.0, 40.0],
+        euler: [0.0; 3],
+    });
+    let bad_file = dir.join("bad.json");
+    tasks::io::write_json_atomic(&bad_file, &bad).unwrap();
+    let out = Command::new(exe)
+        .arg("check")
+        .arg(&bad_file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("intruder"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_failing_plan_leaves_existing_output_alone() {
+    let dir = std::env::temp_dir().join(format!("bimanual-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("plan.json"), "previous plan").unwrap();
+    let scenario = dir.join("bad.toml");
+    std::fs::write(&scenario, "name = \"bad\"\n[[movements]]\narm = \"left\"\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bimanual"))
+        .args([
+            "plan",
+            scenario.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml:2:1") || err.contains("bad.toml:3"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("plan.json")).unwrap(),
+        "previous plan"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
