@@ -68,6 +68,9 @@ pub struct ObstacleRows {
     pub exempt: Vec<Vec<bool>>,
     /// Clearance (mm).
     pub clearance: f64,
+    /// With screening: only these `(object, sphere)` pairs, one row each, in this order;
+    /// `None`: every pair, rows `(l, k)`.
+    pub pairs: Option<Vec<(usize, usize)>>,
 }
 
 impl Block for ObstacleRows {
@@ -75,6 +78,16 @@ impl Block for ObstacleRows {
         let q = self.kin.posture(step(index), x);
         let p = self.kin.spheres(&q);
         let radii = self.kin.radii();
+        if let Some(pairs) = &self.pairs {
+            for (o, &(l, k)) in out.iter_mut().zip(pairs) {
+                *o = if self.exempt[l][k] {
+                    S::cst(-1.0)
+                } else {
+                    self.obstacles[l].row(&p[k], radii[k], self.clearance)
+                };
+            }
+            return;
+        }
         let ns = p.len();
         for (l, e) in self.obstacles.iter().enumerate() {
             for k in 0..ns {
@@ -99,6 +112,18 @@ pub struct OtherArmRows {
     pub other_radii: Vec<f64>,
     /// Extra clearance (mm) between the spheres.
     pub margin: f64,
+    /// With screening: only these `(sphere, other sphere)` pairs, one row each, in this order;
+    /// `None`: every pair, rows `(k, k')`.
+    pub pairs: Option<Vec<(usize, usize)>>,
+}
+
+impl OtherArmRows {
+    #[inline]
+    fn row<S: Scalar>(&self, c: &Vec3<S>, r: f64, j: usize) -> S {
+        let o = &self.other[j];
+        let d = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
+        -(dot(d, d)).sqrt() + (r + self.other_radii[j] + self.margin)
+    }
 }
 
 impl Block for OtherArmRows {
@@ -106,12 +131,16 @@ impl Block for OtherArmRows {
         let q = self.kin.posture(step(index), x);
         let p = self.kin.spheres(&q);
         let radii = self.kin.radii();
+        if let Some(pairs) = &self.pairs {
+            for (o, &(k, j)) in out.iter_mut().zip(pairs) {
+                *o = self.row(&p[k], radii[k], j);
+            }
+            return;
+        }
         let no = self.other.len();
         for (k, c) in p.iter().enumerate() {
-            for (j, o) in self.other.iter().enumerate() {
-                let d = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
-                out[k * no + j] =
-                    -(dot(d, d)).sqrt() + (radii[k] + self.other_radii[j] + self.margin);
+            for j in 0..no {
+                out[k * no + j] = self.row(c, radii[k], j);
             }
         }
     }

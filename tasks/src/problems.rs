@@ -42,6 +42,52 @@ pub struct PlannerSettings {
     /// with its default bound relaxation, or at a far worse optimum without it.) A choice of
     /// this project.
     pub sample_margin: f64,
+    /// Screening of the bounce problems (issue 6): solve with only the obstacle and other-arm
+    /// pairs that come within [`SCREEN_DISTANCE`] of contact along the direct movement, check
+    /// every row at the solution, and solve again with the pairs near the solution added while
+    /// any row is violated. The answer satisfies every row; the optimum may differ from the
+    /// unscreened one by the solver's tolerance. Off by default.
+    pub screening: bool,
+}
+
+/// Screening keeps a pair whose gap (a lower bound on the distance between the sphere and the
+/// obstacle's surface, or between the two spheres, less the clearance) is below this at some
+/// sample (mm).
+pub const SCREEN_DISTANCE: f64 = 100.0;
+
+/// The obstacle and other-arm pairs a screened bounce problem carries.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PairSet {
+    /// `(obstacle, sphere)` pairs, in increasing order.
+    pub obstacles: Vec<(usize, usize)>,
+    /// `(sphere, other arm's sphere)` pairs, in increasing order.
+    pub other: Vec<(usize, usize)>,
+}
+
+impl PairSet {
+    /// Adds the pairs of `more`; says whether any was new.
+    pub fn union(&mut self, more: &PairSet) -> bool {
+        let n = self.obstacles.len() + self.other.len();
+        for (a, b) in [
+            (&mut self.obstacles, &more.obstacles),
+            (&mut self.other, &more.other),
+        ] {
+            a.extend(b.iter().copied());
+            a.sort_unstable();
+            a.dedup();
+        }
+        self.obstacles.len() + self.other.len() > n
+    }
+
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.obstacles.len() + self.other.len()
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 impl Default for PlannerSettings {
@@ -56,6 +102,7 @@ impl Default for PlannerSettings {
             target_clearance: vec![(0.8, 50.0)],
             limit_margin: 1f64.to_radians(),
             sample_margin: 0.1,
+            screening: false,
         }
     }
 }
@@ -225,6 +272,7 @@ fn add_collisions(
     blocks: IndexSet,
     x: Sel,
     margin: f64,
+    pairs: Option<&PairSet>,
 ) -> Result<(), PlanError> {
     let bd = blocks.dims().len();
     let spheres = sphere_set(kin);
@@ -256,7 +304,7 @@ fn add_collisions(
     .reads(&[x])
     .upper(0.0)
     .add()?;
-    if !setting.obstacles.is_empty() {
+    if !setting.obstacles.is_empty() && !pairs.is_some_and(|p| p.obstacles.is_empty()) {
         let obj_names: Vec<&str> = setting.obstacles.iter().map(|o| o.name.as_str()).collect();
         let n15 = robot_model::N_SPHERES;
         let exempt = setting
@@ -268,12 +316,29 @@ fn add_collisions(
                     .collect()
             })
             .collect();
+        let (index, obstacle_pairs) = match pairs {
+            None => (
+                blocks
+                    .clone()
+                    .times_named("object", &obj_names)
+                    .times_named("k", &sp),
+                None,
+            ),
+            Some(ps) => {
+                let labels: Vec<String> = ps
+                    .obstacles
+                    .iter()
+                    .map(|&(l, k)| format!("{}/{}", obj_names[l], sp[k]))
+                    .collect();
+                (
+                    blocks.clone().times_named("pair", &names(&labels)),
+                    Some(ps.obstacles.clone()),
+                )
+            }
+        };
         m.constraints(
             "obstacles",
-            blocks
-                .clone()
-                .times_named("object", &obj_names)
-                .times_named("k", &sp),
+            index,
             ObstacleRows {
                 kin: kin.clone(),
                 obstacles: setting
@@ -283,6 +348,7 @@ fn add_collisions(
                     .collect(),
                 exempt,
                 clearance: settings.obstacle_clearance,
+                pairs: obstacle_pairs,
             },
         )
         .block_dims(bd)
@@ -290,18 +356,36 @@ fn add_collisions(
         .upper(0.0)
         .add()?;
     }
-    if !setting.other.spheres.is_empty() {
+    if !setting.other.spheres.is_empty() && !pairs.is_some_and(|p| p.other.is_empty()) {
+        let (index, other_pairs) = match pairs {
+            None => (
+                blocks
+                    .clone()
+                    .times_named("k", &sp)
+                    .times("j", 0..setting.other.spheres.len()),
+                None,
+            ),
+            Some(ps) => {
+                let labels: Vec<String> = ps
+                    .other
+                    .iter()
+                    .map(|&(k, j)| format!("{}/{}", sp[k], j))
+                    .collect();
+                (
+                    blocks.clone().times_named("pair", &names(&labels)),
+                    Some(ps.other.clone()),
+                )
+            }
+        };
         m.constraints(
             "other_arm",
-            blocks
-                .clone()
-                .times_named("k", &sp)
-                .times("j", 0..setting.other.spheres.len()),
+            index,
             OtherArmRows {
                 kin: kin.clone(),
                 other: setting.other.spheres.clone(),
                 other_radii: setting.other.radii.clone(),
                 margin,
+                pairs: other_pairs,
             },
         )
         .block_dims(bd)
@@ -439,6 +523,7 @@ pub fn final_posture(
         IndexSet::scalar(),
         theta.all(),
         0.0,
+        None,
     )?;
     Ok(m)
 }
@@ -456,11 +541,20 @@ pub fn bounce_posture(
     target: Option<&TargetClearance>,
     settings: &PlannerSettings,
 ) -> Result<Model, PlanError> {
-    settings.validate()?;
-    let n_t = settings.n_t;
-    let taus = samples(n_t);
+    bounce_posture_with(
+        name, robot, setting, thetaf, free_hand, target, settings, None,
+    )
+}
+
+fn bounce_kin(
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    settings: &PlannerSettings,
+) -> ArmKin {
+    let taus = samples(settings.n_t);
     let tb = settings.timing.tb;
-    let kin = Arc::new(ArmKin {
+    ArmKin {
         model: setting.arm.clone(),
         carried: setting.carried.clone(),
         layout: Layout::Bounce {
@@ -470,7 +564,88 @@ pub fn bounce_posture(
             direct: taus.iter().map(|&t| direct(t)).collect(),
             bounce: taus.iter().map(|&t| bounce(t, tb)).collect(),
         },
-    });
+    }
+}
+
+/// The obstacle and other-arm pairs of a bounce problem whose gap is below `distance` (mm) at
+/// some sample `i = 1..=n_t` of the movement with bounce variables `x` (the problem's start,
+/// `kin.vars_of(theta0)`, is the direct movement). The gap to an obstacle is a lower bound:
+/// the distance between the centres less the largest semi-axis, the sphere's radius and the
+/// clearance; the gap to another sphere is the distance less both radii and the margin.
+/// Exempt pairs are left out (their rows are constants).
+pub fn screen_pairs(
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    settings: &PlannerSettings,
+    x: &[f64],
+    distance: f64,
+) -> PairSet {
+    let kin = bounce_kin(setting, thetaf, free_hand, settings);
+    let radii = kin.radii();
+    let n15 = robot_model::N_SPHERES;
+    let no = setting.other.spheres.len();
+    let nl = setting.obstacles.len();
+    let mut near_obs = vec![false; nl * radii.len()];
+    let mut near_other = vec![false; radii.len() * no];
+    let dist = |a: &[f64; 3], b: &[f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    for i in 1..=settings.n_t {
+        let q = kin.posture(i, x);
+        let p = kin.spheres(&q);
+        for (l, o) in setting.obstacles.iter().enumerate() {
+            let reach = o.shape.semi_axes.iter().fold(0.0f64, |a, &b| a.max(b));
+            for (k, c) in p.iter().enumerate() {
+                if o.exempt_carried && k >= n15 {
+                    continue;
+                }
+                let gap = dist(c, &o.shape.centre) - reach - radii[k] - settings.obstacle_clearance;
+                if gap < distance {
+                    near_obs[l * radii.len() + k] = true;
+                }
+            }
+        }
+        for (k, c) in p.iter().enumerate() {
+            for (j, o) in setting.other.spheres.iter().enumerate() {
+                let gap = dist(c, o) - radii[k] - setting.other.radii[j] - settings.sample_margin;
+                if gap < distance {
+                    near_other[k * no + j] = true;
+                }
+            }
+        }
+    }
+    let ns = radii.len();
+    PairSet {
+        obstacles: (0..nl * ns)
+            .filter(|&f| near_obs[f])
+            .map(|f| (f / ns, f % ns))
+            .collect(),
+        other: (0..ns * no)
+            .filter(|&f| near_other[f])
+            .map(|f| (f / no, f % no))
+            .collect(),
+    }
+}
+
+/// [`bounce_posture`] with, for a screened problem, only the obstacle and other-arm `pairs`
+/// (each at every sample; their rows are labelled `obstacles[i=3,pair=blue_column/wrist]` and
+/// `other_arm[i=3,pair=wrist/4]`). `None`: every pair.
+#[allow(clippy::too_many_arguments)]
+pub fn bounce_posture_with(
+    name: &str,
+    robot: &Robot,
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    target: Option<&TargetClearance>,
+    settings: &PlannerSettings,
+    pairs: Option<&PairSet>,
+) -> Result<Model, PlanError> {
+    settings.validate()?;
+    let n_t = settings.n_t;
+    let taus = samples(n_t);
+    let kin = Arc::new(bounce_kin(setting, thetaf, free_hand, settings));
     let nv = kin.n_vars();
     let (lo, hi) = kin.var_bounds(settings.limit_margin);
     let start = kin.start_within(&setting.theta0, &lo, &hi);
@@ -518,6 +693,7 @@ pub fn bounce_posture(
         IndexSet::range("i", 1..=n_t),
         theta.all(),
         settings.sample_margin,
+        pairs,
     )?;
     if let Some(tc) = target {
         let clearance: Vec<f64> = taus.iter().map(|&t| tc.at(t).unwrap_or(0.0)).collect();

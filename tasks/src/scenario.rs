@@ -97,6 +97,7 @@ struct RawSettings {
     target_clearance: Vec<[f64; 2]>,
     limit_margin_deg: f64,
     sample_margin: f64,
+    screening: bool,
     costs_final: Vec<String>,
     costs_bounce: Vec<String>,
 }
@@ -115,6 +116,7 @@ impl Default for RawSettings {
             target_clearance: d.target_clearance.iter().map(|&(a, b)| [a, b]).collect(),
             limit_margin_deg: d.limit_margin.to_degrees(),
             sample_margin: d.sample_margin,
+            screening: d.screening,
             costs_final: vec!["joint_displacement".into()],
             costs_bounce: vec!["joint_displacement".into()],
         }
@@ -364,6 +366,7 @@ impl Scenario {
             target_clearance: s.target_clearance.iter().map(|p| (p[0], p[1])).collect(),
             limit_margin: s.limit_margin_deg.to_radians(),
             sample_margin: s.sample_margin,
+            screening: s.screening,
         };
         settings
             .validate()

@@ -80,3 +80,65 @@ fn p1b_is_feasible_with_the_target_clearance_active() {
     assert!(tc.min_slack < 1e-3, "{rep}");
     assert!(rb.objective() > 1e-3 && rb.objective() < ra.objective());
 }
+
+#[test]
+fn every_family_and_cost_term_has_exact_derivatives() {
+    let robot = Robot::aros();
+    let (mut s, target, magenta) = setting(&robot);
+    s.costs = vec![
+        "joint_displacement".into(),
+        "weighted_joint_displacement".into(),
+    ];
+    for mode in [PoseMode::Equality, PoseMode::Squared] {
+        let settings = PlannerSettings {
+            n_t: 6,
+            pose_mode: mode,
+            ..PlannerSettings::default()
+        };
+        let pa = final_posture("P1a", &robot, &s, &target, &settings)
+            .unwrap()
+            .compile()
+            .unwrap();
+        // At the start posture and at a posture halfway to a plausible grasp.
+        let mid: Vec<f64> = pa.start().iter().map(|v| v * 0.8 + 0.1).collect();
+        for x in [pa.start().to_vec(), mid] {
+            for c in pa
+                .check_derivatives(&x, &nlp_core::CheckOptions::default())
+                .unwrap()
+            {
+                assert!(c.passed, "{mode:?} {c:?}");
+            }
+        }
+        let mut thetaf = s.theta0;
+        thetaf[..7].iter_mut().for_each(|v| *v += 0.2);
+        thetaf[7..].copy_from_slice(&target.hand);
+        let sb = ArmSetting {
+            costs: vec!["joint_displacement".into(), "hand_path".into()],
+            ..s.clone()
+        };
+        let tc = TargetClearance::grasp(magenta.clone(), &settings);
+        let pb = bounce_posture("P1b", &robot, &sb, &thetaf, true, Some(&tc), &settings)
+            .unwrap()
+            .compile()
+            .unwrap();
+        let xb: Vec<f64> = pb.start().iter().map(|v| v - 0.15).collect();
+        let checks = pb
+            .check_derivatives(&xb, &nlp_core::CheckOptions::default())
+            .unwrap();
+        let names: Vec<&str> = checks.iter().map(|c| c.name.as_str()).collect();
+        for want in [
+            "hand_path",
+            "joint_limits",
+            "torso",
+            "table",
+            "obstacles",
+            "other_arm",
+            "target_clearance",
+        ] {
+            assert!(names.contains(&want), "{names:?}");
+        }
+        for c in checks {
+            assert!(c.passed, "{c:?}");
+        }
+    }
+}

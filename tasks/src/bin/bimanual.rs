@@ -208,6 +208,22 @@ fn plan_cmd(
         anyhow::bail!("solver `{}`: {}", s.name(), s.available());
     }
     let p = plan(&sc, s.as_ref(), &mut Printer { timings })?;
+    let st = &sc.settings;
+    println!(
+        "scenario {} with {}; N_T = {}, T_d = {} s, t_b = {}; pose rows: {}",
+        sc.name,
+        s.name(),
+        st.n_t,
+        st.timing.td,
+        st.timing.tb,
+        match st.pose_mode {
+            tasks::families::PoseMode::Equality => "equalities".to_string(),
+            tasks::families::PoseMode::Squared => format!(
+                "squared norms (|h1|^2 <= {} mm^2, |h2|^2 <= {})",
+                st.delta_pos, st.delta_or
+            ),
+        }
+    );
     println!(
         "{:<8} {:>4} {:>6} {:>13} {:<10} {:>6} {:>9} {:>10}",
         "problem", "N", "M", "objective", "status", "iter", "time_s", "max_viol"
