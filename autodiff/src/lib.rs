@@ -36,7 +36,7 @@ mod check;
 mod drivers;
 
 pub use check::{check_block, CheckOptions, DerivativeCheck, WorstEntry};
-pub use drivers::{hessian_weighted, jacobian, values, MAX_STATIC_INPUTS};
+pub use drivers::{hessian_weighted, hessian_weighted_ff, jacobian, values, MAX_STATIC_INPUTS};
 pub use num_dual;
 pub use num_dual::{DualNum, DualStruct};
 
@@ -44,7 +44,7 @@ pub use num_dual::{DualNum, DualStruct};
 /// whose primitive is `f64` and that is `Copy` (the static-size vector duals).
 ///
 /// Constants enter as `S::from(2.0)` or on the right of an operator (`x * 2.0`, `x - 1.0`);
-/// [`Scalar::re`] (from `DualStruct`) gives the real part as `f64`.
+/// [`Scalar::value`] gives the real part as `f64`.
 pub trait Scalar: DualNum<Primitive = f64> + Copy + Send + Sync {
     /// A constant of this number type.
     #[inline]

@@ -42,7 +42,7 @@ pub enum ModelError {
     /// A lower bound above the upper bound, or a NaN bound.
     #[error("invalid bounds for {what}: lower {lower} and upper {upper}")]
     InvalidBounds {
-        /// Where (e.g. "x[2]" or "row c1[i=3]").
+        /// Where (e.g. `x[2]` or `row c1[i=3]`).
         what: String,
         /// The lower bound.
         lower: f64,
