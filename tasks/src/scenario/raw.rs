@@ -1,0 +1,373 @@
+//! The scenario file as written (serde) and its conversion, value by value, into the
+//! validated types of [`super`].
+
+use super::{Grip, MovementKind, MovementSpec, SceneObject};
+use crate::problems::PlannerSettings;
+use robot_model::{Arm, Ellipsoid, Robot};
+use serde::Deserialize;
+
+/// The file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScenario {
+    pub(super) name: String,
+    #[serde(default = "default_robot")]
+    pub(super) robot: String,
+    #[serde(default)]
+    pub(super) settings: RawSettings,
+    #[serde(default)]
+    pub(super) solver: RawSolver,
+    #[serde(default)]
+    pub(super) objects: Vec<RawObject>,
+    #[serde(default)]
+    pub(super) movements: Vec<RawMovement>,
+    #[serde(default)]
+    pub(super) start: RawStart,
+}
+
+/// Start postures in degrees (11 joints each); the home postures when absent.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStart {
+    pub(super) right_deg: Option<Vec<f64>>,
+    pub(super) left_deg: Option<Vec<f64>>,
+}
+
+pub(super) fn default_robot() -> String {
+    "builtin:aros".into()
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub(super) struct RawSettings {
+    pub(super) td: f64,
+    pub(super) tb: f64,
+    pub(super) n_t: usize,
+    pub(super) pose_mode: String,
+    pub(super) delta_pos: f64,
+    pub(super) delta_or: f64,
+    pub(super) obstacle_clearance: f64,
+    pub(super) target_clearance: Vec<[f64; 2]>,
+    pub(super) limit_margin_deg: f64,
+    pub(super) sample_margin: f64,
+    pub(super) screening: bool,
+    pub(super) costs_final: Vec<String>,
+    pub(super) costs_bounce: Vec<String>,
+}
+
+impl Default for RawSettings {
+    fn default() -> Self {
+        let d = PlannerSettings::default();
+        Self {
+            td: d.timing.td,
+            tb: d.timing.tb,
+            n_t: d.n_t,
+            pose_mode: "equality".into(),
+            delta_pos: d.delta_pos,
+            delta_or: d.delta_or,
+            obstacle_clearance: d.obstacle_clearance,
+            target_clearance: d.target_clearance.iter().map(|&(a, b)| [a, b]).collect(),
+            limit_margin_deg: d.limit_margin.to_degrees(),
+            sample_margin: d.sample_margin,
+            screening: d.screening,
+            costs_final: vec!["joint_displacement".into()],
+            costs_bounce: vec!["joint_displacement".into()],
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSolver {
+    #[serde(default = "default_solver")]
+    pub(super) name: String,
+    #[serde(default)]
+    pub(super) options: toml::Table,
+}
+
+impl Default for RawSolver {
+    fn default() -> Self {
+        Self {
+            name: default_solver(),
+            options: toml::Table::new(),
+        }
+    }
+}
+
+pub(super) fn default_solver() -> String {
+    "ipopt".into()
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawObject {
+    pub(super) name: String,
+    pub(super) shape: String,
+    pub(super) centre: Vec<f64>,
+    #[serde(default)]
+    pub(super) diameter: Option<f64>,
+    #[serde(default)]
+    pub(super) height: Option<f64>,
+    #[serde(default)]
+    pub(super) size: Option<[f64; 3]>,
+    #[serde(default)]
+    pub(super) semi_axes: Option<[f64; 3]>,
+    #[serde(default)]
+    pub(super) orientation_deg: [f64; 3],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawGrip {
+    pub(super) offset: f64,
+    pub(super) x7: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawMovement {
+    pub(super) name: String,
+    pub(super) arm: String,
+    pub(super) kind: String,
+    #[serde(default)]
+    pub(super) object: Option<String>,
+    #[serde(default)]
+    pub(super) grip: Option<RawGrip>,
+    #[serde(default)]
+    pub(super) to: Option<Vec<f64>>,
+    #[serde(default)]
+    pub(super) approach: Option<f64>,
+    #[serde(default)]
+    pub(super) support: Option<String>,
+}
+
+pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
+
+/// A start posture in degrees: 11 finite values within the arm's limits, and collision-free
+/// (exact clearances of its spheres from the torso, the table and every object).
+pub(super) fn start_posture(
+    robot: &Robot,
+    arm: Arm,
+    deg: &[f64],
+    objects: &[SceneObject],
+) -> Result<[f64; robot_model::N_JOINTS], String> {
+    let n = robot_model::N_JOINTS;
+    if deg.len() != n {
+        return Err(format!("has {} values, expected {n}", deg.len()));
+    }
+    let model = robot.arm(arm);
+    let (lo, hi) = (model.lower(), model.upper());
+    let mut q = [0.0; robot_model::N_JOINTS];
+    for j in 0..n {
+        let v = deg[j].to_radians();
+        if !(v >= lo[j] - 1e-12 && v <= hi[j] + 1e-12) {
+            return Err(format!(
+                "joint {} is {} deg, outside its limits [{:.2}, {:.2}] deg",
+                j + 1,
+                deg[j],
+                lo[j].to_degrees(),
+                hi[j].to_degrees()
+            ));
+        }
+        q[j] = v;
+    }
+    let names = crate::kin::SPHERE_NAMES;
+    let radii = model.sphere_radii();
+    for (k, c) in model.sphere_centres(&q).iter().enumerate() {
+        let r = radii[k];
+        let torso = crate::check::torso_clearance(&robot.torso, *c, r);
+        if torso < 0.0 {
+            return Err(format!(
+                "sphere `{}` is {:.1} mm inside the torso",
+                names[k], -torso
+            ));
+        }
+        let table = c[2] - r - robot.table_height;
+        if table < 0.0 {
+            return Err(format!(
+                "sphere `{}` is {:.1} mm below the table top",
+                names[k], -table
+            ));
+        }
+        for o in objects {
+            let d = o.shape.exact_clearance(*c, r);
+            if d < 0.0 {
+                return Err(format!(
+                    "sphere `{}` is {:.1} mm inside object `{}`",
+                    names[k], -d, o.name
+                ));
+            }
+        }
+    }
+    Ok(q)
+}
+
+pub(super) fn finite_positive(what: &str, v: Option<f64>) -> Result<f64, String> {
+    match v {
+        Some(x) if x > 0.0 && x.is_finite() => Ok(x),
+        Some(x) => Err(format!("`{what}` must be positive, not {x}")),
+        None => Err(format!("`{what}` is missing")),
+    }
+}
+
+pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, String> {
+    let (semi, cylinder) = match o.shape.as_str() {
+        "cylinder" => {
+            let d = finite_positive("diameter", o.diameter)?;
+            let h = finite_positive("height", o.height)?;
+            ([d / 2.0, d / 2.0, h / 2.0], Some((d, h)))
+        }
+        "box" => {
+            let s = o.size.ok_or("`size` is missing")?;
+            for v in s {
+                finite_positive("size", Some(v))?;
+            }
+            ([s[0] / 2.0, s[1] / 2.0, s[2] / 2.0], None)
+        }
+        "ellipsoid" => {
+            let s = o.semi_axes.ok_or("`semi_axes` is missing")?;
+            for v in s {
+                finite_positive("semi_axes", Some(v))?;
+            }
+            (s, None)
+        }
+        other => {
+            return Err(format!(
+                "shape `{other}` is not one of cylinder, box, ellipsoid"
+            ))
+        }
+    };
+    let centre = match o.centre.as_slice() {
+        // On the table top: the centre is half the height above it.
+        [x, y] => [*x, *y, table + semi[2]],
+        [x, y, z] => [*x, *y, *z],
+        v => {
+            return Err(format!(
+                "`centre` has {} values: give [x, y] (on the table) or [x, y, z]",
+                v.len()
+            ))
+        }
+    };
+    if centre
+        .iter()
+        .chain(&o.orientation_deg)
+        .any(|v| !v.is_finite())
+    {
+        return Err("`centre` and `orientation_deg` must be finite".into());
+    }
+    Ok(SceneObject {
+        name: o.name.clone(),
+        shape: Ellipsoid {
+            centre,
+            semi_axes: semi,
+            euler: o.orientation_deg.map(f64::to_radians),
+        },
+        cylinder,
+    })
+}
+
+pub(super) fn movement(
+    m: &RawMovement,
+    objects: &[SceneObject],
+) -> Result<MovementSpec, (String, String)> {
+    let err = |f: &str, msg: String| (f.to_string(), msg);
+    let arm = match m.arm.as_str() {
+        "left" => Arm::Left,
+        "right" => Arm::Right,
+        other => {
+            return Err(err(
+                "arm",
+                format!("`{other}` is neither `left` nor `right`"),
+            ))
+        }
+    };
+    let object = || -> Result<String, (String, String)> {
+        let name = m
+            .object
+            .clone()
+            .ok_or_else(|| err("object", "missing".into()))?;
+        match objects.iter().find(|o| o.name == name) {
+            None => Err(err("object", format!("unknown object `{name}`"))),
+            Some(o) if o.cylinder.is_none() => Err(err(
+                "object",
+                format!("`{name}` is not a cylinder: the grip needs a diameter"),
+            )),
+            Some(_) => Ok(name),
+        }
+    };
+    let to = || -> Result<[f64; 3], (String, String)> {
+        match m.to.as_deref() {
+            Some([x, y, z]) if [x, y, z].iter().all(|v| v.is_finite()) => Ok([*x, *y, *z]),
+            Some(v) => Err(err("to", format!("needs [x, y, z], finite; got {v:?}"))),
+            None => Err(err("to", "missing".into())),
+        }
+    };
+    let kind = match m.kind.as_str() {
+        "reach_to_grasp" => {
+            let g = m
+                .grip
+                .as_ref()
+                .ok_or_else(|| err("grip", "missing".into()))?;
+            let x7_sign = match g.x7.as_str() {
+                "up" => 1.0,
+                "down" => -1.0,
+                other => {
+                    return Err(err(
+                        "grip.x7",
+                        format!("`{other}` is neither `up` nor `down`"),
+                    ))
+                }
+            };
+            if !g.offset.is_finite() {
+                return Err(err("grip.offset", "must be finite".into()));
+            }
+            MovementKind::ReachToGrasp {
+                object: object()?,
+                grip: Grip {
+                    offset: g.offset,
+                    x7_sign,
+                },
+            }
+        }
+        "transport" => MovementKind::Transport {
+            object: object()?,
+            to: to()?,
+        },
+        "transport_place" => {
+            let approach = m.approach.unwrap_or(100.0);
+            if !(approach > 0.0 && approach.is_finite()) {
+                return Err(err("approach", format!("must be positive, not {approach}")));
+            }
+            if let Some(s) = &m.support {
+                if !objects.iter().any(|o| &o.name == s) {
+                    return Err(err("support", format!("unknown object `{s}`")));
+                }
+            }
+            MovementKind::TransportPlace {
+                object: object()?,
+                to: to()?,
+                approach,
+                support: m.support.clone(),
+            }
+        }
+        "return_home" => MovementKind::ReturnHome,
+        other => {
+            return Err(err(
+                "kind",
+                format!(
+                "`{other}` is not one of reach_to_grasp, transport, transport_place, return_home"
+            ),
+            ))
+        }
+    };
+    Ok(MovementSpec {
+        name: m.name.clone(),
+        arm,
+        kind,
+    })
+}
