@@ -7,7 +7,7 @@
 //! Run: `cargo bench -p autodiff --bench block`.
 #![allow(missing_docs)]
 
-use autodiff::{hessian_weighted, jacobian, values, BlockFn, Scalar};
+use autodiff::{hessian_weighted, hessian_weighted_ff, jacobian, values, BlockFn, Scalar};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 struct Chain;
@@ -73,6 +73,13 @@ fn bench(c: &mut Criterion) {
         let mut h = [0.0; 81];
         b.iter(|| {
             hessian_weighted(&Chain, black_box(&q), &w, &mut h);
+            black_box(h)
+        })
+    });
+    g.bench_function("hessian_hyperdual_1x9_rows", |b| {
+        let mut h = [0.0; 81];
+        b.iter(|| {
+            hessian_weighted_ff(&Chain, black_box(&q), &w, &mut h);
             black_box(h)
         })
     });

@@ -122,6 +122,69 @@ pub fn hessian_weighted<F: BlockFn + ?Sized>(f: &F, x: &[f64], w: &[f64], h: &mu
     }
 }
 
+/// [`hessian_weighted`] by forward over forward: `k` passes, pass `a` a
+/// `HyperDualSVec64<1, a + 1>` seeding input `a` in the first direction and inputs `0..=a` in
+/// the second, which gives the lower triangle of row `a` of the Hessian (written to both
+/// triangles). Above [`MAX_STATIC_INPUTS`] inputs it is [`hessian_weighted`].
+pub fn hessian_weighted_ff<F: BlockFn + ?Sized>(f: &F, x: &[f64], w: &[f64], h: &mut [f64]) {
+    let k = x.len();
+    debug_assert_eq!(h.len(), k * k);
+    if k > MAX_STATIC_INPUTS {
+        return hessian_weighted(f, x, w, h);
+    }
+    h.fill(0.0);
+    for a in 0..k {
+        macro_rules! row {
+            ($($n:literal)*) => {
+                match a + 1 {
+                    $($n => hess_row_pass::<F, $n>(f, x, w, a, h),)*
+                    _ => unreachable!(),
+                }
+            };
+        }
+        row!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+    }
+}
+
+fn hess_row_pass<F: BlockFn + ?Sized, const N: usize>(
+    f: &F,
+    x: &[f64],
+    w: &[f64],
+    a: usize,
+    h: &mut [f64],
+) {
+    let k = x.len();
+    let xs: Vec<HyperDualSVec64<1, N>> = x
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let d = HyperDualSVec64::<1, N>::from_re(v);
+            let d = if i < N { d.derivative2(i) } else { d };
+            if i == a {
+                d.derivative1(0)
+            } else {
+                d
+            }
+        })
+        .collect();
+    let mut out = vec![HyperDualSVec64::<1, N>::from_re(0.0); w.len()];
+    f.eval(&xs, &mut out);
+    for (o, &wj) in out.iter().zip(w) {
+        if wj == 0.0 {
+            continue;
+        }
+        if let Some(m) = &o.eps1eps2.0 {
+            for c in 0..=a {
+                let v = wj * m[(0, c)];
+                h[a * k + c] += v;
+                if c != a {
+                    h[c * k + a] += v;
+                }
+            }
+        }
+    }
+}
+
 fn hess_pass<F: BlockFn + ?Sized, const N: usize>(f: &F, x: &[f64], w: &[f64], h: &mut [f64]) {
     let k = x.len();
     let xs: Vec<Dual2SVec64<N>> = x

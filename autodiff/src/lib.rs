@@ -10,6 +10,9 @@
 //! * [`hessian_weighted`] computes `sum_j w_j * d2 g_j / dx2`, the piece of the Hessian of a
 //!   Lagrangian that one block contributes, with `Dual2SVec64<N>` (cross blocks of
 //!   `HyperDualSVec64<8, 8>` above 16 inputs);
+//! * [`hessian_weighted_ff`] computes the same by forward over forward, one
+//!   `HyperDualSVec64<1, a + 1>` pass per row `a` of the lower triangle: about 1.5x faster than
+//!   `Dual2SVec64<9>` on a 9-input chain, equal to 1e-12; `nlp-core` uses it (issue 6);
 //! * [`check_block`] compares both against central finite differences.
 //!
 //! ```

@@ -60,7 +60,7 @@ impl<B: Block> ErasedBlock for B {
         autodiff::jacobian(&At { block: self, index }, x, vals, jac)
     }
     fn hessian(&self, index: &[usize], x: &[f64], w: &[f64], h: &mut [f64]) {
-        autodiff::hessian_weighted(&At { block: self, index }, x, w, h)
+        autodiff::hessian_weighted_ff(&At { block: self, index }, x, w, h)
     }
     fn check(
         &self,

@@ -7,7 +7,8 @@ use crate::plan::{
     TargetOut, SCHEMA,
 };
 use crate::problems::{
-    bounce_posture, final_posture, ArmSetting, Obstacle, OtherArm, PoseTarget, TargetClearance,
+    bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,
+    OtherArm, PoseTarget, TargetClearance, SCREEN_DISTANCE,
 };
 use crate::scenario::{Grip, MovementKind, MovementSpec, Scenario, SceneObject};
 use crate::trajectory::sample_postures;
@@ -19,6 +20,10 @@ use robot_model::{Arm, CarriedObject, Frame, N_JOINTS};
 /// Number of spheres a carried cylinder is modelled with (aros-facts.md: "the carried column as
 /// 5 spheres of radius 45 on its axis").
 const CARRIED_SPHERES: usize = 5;
+
+/// A screened solution is accepted when no row of the full problem is violated by more than
+/// this (the backends' default feasibility tolerance of their recheck).
+const SCREEN_FEASIBILITY: f64 = 1e-6;
 
 /// Who holds an object.
 #[derive(Clone, Debug)]
@@ -172,6 +177,103 @@ impl Planner<'_> {
             });
         }
         Ok((r.x, row))
+    }
+
+    /// Builds and solves a bounce problem; with `settings.screening`, with only the pairs near
+    /// contact along the direct movement first, then with those near each solution added,
+    /// until the solution satisfies every row of the full problem. The row returned describes
+    /// the full problem at the answer (its rows, families and violation); its time and
+    /// evaluations add up all the solves.
+    fn solve_bounce(
+        &mut self,
+        name: &str,
+        setting: &ArmSetting,
+        thetaf: &[f64; N_JOINTS],
+        free_hand: bool,
+        target: Option<&TargetClearance>,
+    ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
+        let (robot, settings) = (&self.sc.robot, &self.sc.settings);
+        let full =
+            bounce_posture(name, robot, setting, thetaf, free_hand, target, settings)?.compile()?;
+        if !settings.screening {
+            return self.solve(name, "bounce", &full);
+        }
+        let start = full.start().to_vec();
+        let mut pairs = screen_pairs(
+            setting,
+            thetaf,
+            free_hand,
+            settings,
+            &start,
+            SCREEN_DISTANCE,
+        );
+        let (mut time, mut time_eval, mut iterations) = (0.0, 0.0, None);
+        loop {
+            let p = bounce_posture_with(
+                name,
+                robot,
+                setting,
+                thetaf,
+                free_hand,
+                target,
+                settings,
+                Some(&pairs),
+            )?
+            .compile()?;
+            let (x, row) = self.solve(name, "bounce", &p)?;
+            time += row.time_s;
+            time_eval += row.time_eval_s;
+            iterations = match (iterations, row.iterations) {
+                (Some(a), Some(b)) => Some(a + b),
+                (a, b) => a.or(b),
+            };
+            let rep = full.report(&x, None).map_err(|e| PlanError::Solver {
+                problem: name.to_string(),
+                message: e.to_string(),
+            })?;
+            if rep.max_violation > SCREEN_FEASIBILITY {
+                let near = screen_pairs(setting, thetaf, free_hand, settings, &x, SCREEN_DISTANCE);
+                if pairs.union(&near) {
+                    continue;
+                }
+                // Unreachable in practice: a violated pair is near, and a kept row violated
+                // would have failed the solve.
+                let (family, violation) = rep
+                    .worst_family()
+                    .map(|f| (f.label.clone().unwrap_or_else(|| f.name.clone()), f.worst))
+                    .unwrap_or_else(|| ("-".into(), rep.max_violation));
+                return Err(PlanError::Unsolved {
+                    problem: name.to_string(),
+                    status: "screened solution violates the full problem".into(),
+                    family,
+                    violation,
+                });
+            }
+            {
+                let families = rep
+                    .families
+                    .iter()
+                    .zip(full.families())
+                    .map(|(f, info)| FamilyOut {
+                        name: f.name.clone(),
+                        rows: info.rows.len(),
+                        worst_violation: f.worst,
+                        min_slack: f.min_slack,
+                    })
+                    .collect();
+                let row = ProblemOut {
+                    m: full.m(),
+                    jacobian_nonzeros: full.jacobian_structure().0.len(),
+                    iterations,
+                    time_s: time,
+                    time_eval_s: time_eval,
+                    max_violation: rep.max_violation,
+                    families,
+                    ..row
+                };
+                return Ok((x, row));
+            }
+        }
     }
 
     /// The setting of the moving arm in `world`: obstacles (objects nobody holds, minus
@@ -418,17 +520,7 @@ impl Planner<'_> {
                 };
                 let tc = TargetClearance::grasp(obj.shape.clone(), settings);
                 let name_b = format!("P{index}b");
-                let pb = bounce_posture(
-                    &name_b,
-                    robot,
-                    &setting_b,
-                    &thetaf,
-                    true,
-                    Some(&tc),
-                    settings,
-                )?
-                .compile()?;
-                let (xb, row) = self.solve(&name_b, "bounce", &pb)?;
+                let (xb, row) = self.solve_bounce(&name_b, &setting_b, &thetaf, true, Some(&tc))?;
                 problems.push(row);
                 segments.push(SegmentOut {
                     t_start: 0.0,
@@ -474,10 +566,7 @@ impl Planner<'_> {
                     ..setting
                 };
                 let name_b = format!("P{index}b");
-                let pb =
-                    bounce_posture(&name_b, robot, &setting_b, &thetaf, false, None, settings)?
-                        .compile()?;
-                let (xb, row) = self.solve(&name_b, "bounce", &pb)?;
+                let (xb, row) = self.solve_bounce(&name_b, &setting_b, &thetaf, false, None)?;
                 problems.push(row);
                 segments.push(SegmentOut {
                     t_start: 0.0,
@@ -544,9 +633,7 @@ impl Planner<'_> {
                     ..setting
                 };
                 let nb = format!("P{index}b");
-                let pb = bounce_posture(&nb, robot, &setting_b, &theta1, false, None, settings)?
-                    .compile()?;
-                let (xb, row) = self.solve(&nb, "bounce", &pb)?;
+                let (xb, row) = self.solve_bounce(&nb, &setting_b, &theta1, false, None)?;
                 problems.push(row);
                 segments.push(SegmentOut {
                     t_start: 0.0,
@@ -607,10 +694,7 @@ impl Planner<'_> {
                         .map(|h| carried_out(&world.objects[i].object.name, h))
                 });
                 let nb = format!("P{index}b");
-                let pb =
-                    bounce_posture(&nb, robot, &setting, &thetaf, true, tc.as_ref(), settings)?
-                        .compile()?;
-                let (xb, row) = self.solve(&nb, "bounce", &pb)?;
+                let (xb, row) = self.solve_bounce(&nb, &setting, &thetaf, true, tc.as_ref())?;
                 problems.push(row);
                 segments.push(SegmentOut {
                     t_start: 0.0,

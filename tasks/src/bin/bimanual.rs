@@ -35,6 +35,9 @@ enum Command {
         /// Print the time spent in the solver and in model evaluations per problem.
         #[arg(long)]
         timings: bool,
+        /// Screen far-apart pairs out of the bounce problems (overrides the scenario).
+        #[arg(long)]
+        screening: bool,
     },
     /// Every available backend on every problem of the scenario (the sequence follows the
     /// scenario's solver); one table.
@@ -125,7 +128,8 @@ fn run(cli: Cli) -> Result<()> {
             solver,
             out,
             timings,
-        } => plan_cmd(&scenario, solver.as_deref(), &out, timings),
+            screening,
+        } => plan_cmd(&scenario, solver.as_deref(), &out, timings, screening),
         Command::Compare { scenario } => {
             let sc = Scenario::from_file(&scenario)?;
             let s = build_solver(&sc.solver, None)?;
@@ -201,8 +205,10 @@ fn plan_cmd(
     solver: Option<&str>,
     out: &std::path::Path,
     timings: bool,
+    screening: bool,
 ) -> Result<()> {
-    let sc = Scenario::from_file(path)?;
+    let mut sc = Scenario::from_file(path)?;
+    sc.settings.screening |= screening;
     let s = build_solver(&sc.solver, solver)?;
     if !s.available().is_available() {
         anyhow::bail!("solver `{}`: {}", s.name(), s.available());
