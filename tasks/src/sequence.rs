@@ -111,6 +111,17 @@ impl World {
     fn hold(&self, i: usize, arm: Arm) -> Option<&Hold> {
         self.objects[i].holds.iter().find(|h| h.arm == arm)
     }
+    /// How `arm` holds object `i`, or the error of movement `movement` carrying what it does
+    /// not hold.
+    fn held(&self, i: usize, arm: Arm, movement: usize) -> Result<Hold, PlanError> {
+        self.hold(i, arm)
+            .cloned()
+            .ok_or_else(|| PlanError::NotHeld {
+                movement,
+                object: self.objects[i].object.name.clone(),
+                arm: arm.key(),
+            })
+    }
 }
 
 impl Planner<'_> {
@@ -341,6 +352,27 @@ impl Planner<'_> {
     }
 }
 
+/// The first segment of a movement: from `theta0` to `thetaf` through the bounce posture of the
+/// solution `xb` of its Pb.
+fn bounce_segment(
+    theta0: &[f64; N_JOINTS],
+    thetaf: &[f64; N_JOINTS],
+    xb: &[f64],
+    td: f64,
+    tb: f64,
+    target: Option<&PoseTarget>,
+) -> SegmentOut {
+    SegmentOut {
+        t_start: 0.0,
+        td,
+        tb,
+        theta0: theta0.to_vec(),
+        thetaf: thetaf.to_vec(),
+        thetab: Some(bounce_full(xb, theta0).to_vec()),
+        target: target.map(target_out),
+    }
+}
+
 fn target_out(t: &PoseTarget) -> TargetOut {
     TargetOut {
         x_tar: t.x_tar,
@@ -522,15 +554,7 @@ impl Planner<'_> {
                 let name_b = format!("P{index}b");
                 let (xb, row) = self.solve_bounce(&name_b, &setting_b, &thetaf, true, Some(&tc))?;
                 problems.push(row);
-                segments.push(SegmentOut {
-                    t_start: 0.0,
-                    td,
-                    tb,
-                    theta0: theta0.to_vec(),
-                    thetaf: thetaf.to_vec(),
-                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
-                    target: Some(target_out(&target)),
-                });
+                segments.push(bounce_segment(&theta0, &thetaf, &xb, td, tb, Some(&target)));
                 exempt.push((obj.name.clone(), "grasped".into()));
                 let frame7 = robot.arm(arm).forward(&thetaf).frames[7];
                 let spheres = carried_spheres(&obj, obj.shape.centre, &frame7)?;
@@ -544,14 +568,7 @@ impl Planner<'_> {
             MovementKind::Transport { object, to } => {
                 object_name = Some(object.clone());
                 let oi = world.find(object).ok_or_else(|| missing(object))?;
-                let hold = world
-                    .hold(oi, arm)
-                    .cloned()
-                    .ok_or_else(|| PlanError::NotHeld {
-                        movement: index,
-                        object: object.clone(),
-                        arm: arm.key(),
-                    })?;
+                let hold = world.held(oi, arm, index)?;
                 let obj = world.objects[oi].object.clone();
                 let hand = [theta0[7], theta0[8], theta0[9], theta0[10]];
                 let target = self.pose_target(&obj, *to, hold.grip, hand)?;
@@ -568,15 +585,7 @@ impl Planner<'_> {
                 let name_b = format!("P{index}b");
                 let (xb, row) = self.solve_bounce(&name_b, &setting_b, &thetaf, false, None)?;
                 problems.push(row);
-                segments.push(SegmentOut {
-                    t_start: 0.0,
-                    td,
-                    tb,
-                    theta0: theta0.to_vec(),
-                    thetaf: thetaf.to_vec(),
-                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
-                    target: Some(target_out(&target)),
-                });
+                segments.push(bounce_segment(&theta0, &thetaf, &xb, td, tb, Some(&target)));
                 exempt.push((obj.name.clone(), "carried".into()));
                 world.objects[oi].object.shape.centre = *to;
                 world.posture[slot(arm)] = thetaf;
@@ -589,14 +598,7 @@ impl Planner<'_> {
             } => {
                 object_name = Some(object.clone());
                 let oi = world.find(object).ok_or_else(|| missing(object))?;
-                let hold = world
-                    .hold(oi, arm)
-                    .cloned()
-                    .ok_or_else(|| PlanError::NotHeld {
-                        movement: index,
-                        object: object.clone(),
-                        arm: arm.key(),
-                    })?;
+                let hold = world.held(oi, arm, index)?;
                 let obj = world.objects[oi].object.clone();
                 let hand = [theta0[7], theta0[8], theta0[9], theta0[10]];
                 let axis = obj.axis();
@@ -635,15 +637,14 @@ impl Planner<'_> {
                 let nb = format!("P{index}b");
                 let (xb, row) = self.solve_bounce(&nb, &setting_b, &theta1, false, None)?;
                 problems.push(row);
-                segments.push(SegmentOut {
-                    t_start: 0.0,
+                segments.push(bounce_segment(
+                    &theta0,
+                    &theta1,
+                    &xb,
                     td,
                     tb,
-                    theta0: theta0.to_vec(),
-                    thetaf: theta1.to_vec(),
-                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
-                    target: Some(target_out(&target1)),
-                });
+                    Some(&target1),
+                ));
                 segments.push(SegmentOut {
                     t_start: td,
                     td,
@@ -696,15 +697,7 @@ impl Planner<'_> {
                 let nb = format!("P{index}b");
                 let (xb, row) = self.solve_bounce(&nb, &setting, &thetaf, true, tc.as_ref())?;
                 problems.push(row);
-                segments.push(SegmentOut {
-                    t_start: 0.0,
-                    td,
-                    tb,
-                    theta0: theta0.to_vec(),
-                    thetaf: thetaf.to_vec(),
-                    thetab: Some(bounce_full(&xb, &theta0).to_vec()),
-                    target: None,
-                });
+                segments.push(bounce_segment(&theta0, &thetaf, &xb, td, tb, None));
                 world.posture[slot(arm)] = thetaf;
             }
         }
