@@ -105,6 +105,10 @@ impl Clarabel {
 }
 
 impl Solver for Clarabel {
+    fn feasibility_tol(&self) -> f64 {
+        self.settings.feasibility_tol
+    }
+
     fn name(&self) -> &str {
         "clarabel"
     }

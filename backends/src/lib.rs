@@ -30,6 +30,7 @@ mod observer;
 mod result;
 mod solver;
 pub mod status;
+pub mod working_set;
 
 pub use crate::clarabel::{Clarabel, ClarabelSettings};
 pub use compare::{compare, Comparison, ComparisonRow};
@@ -39,6 +40,7 @@ pub use observer::{Iterate, NoObserver, Observer, Recorder};
 pub use result::{SolveResult, BOUNDS};
 pub use solver::{Availability, SettingsError, Solver, SolverError, Start, Unsupported};
 pub use status::Status;
+pub use working_set::{solve_working_set, Restart, WorkingSetOptions, WorkingSetSolve};
 
 /// The names [`solver_by_name`] takes, in the order of [`all_solvers`] (then the extra NLopt
 /// algorithms).

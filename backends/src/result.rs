@@ -120,27 +120,7 @@ pub(crate) fn finish(
             .sum(),
     )
     .min(time_total);
-    let (status, report) = match p.report(&raw.x, raw.multipliers.as_ref()) {
-        Err(error) => (eval_status(error), None),
-        Ok(report) => {
-            let status = match raw.eval_error {
-                Some(error) if !raw.status.is_success() => eval_status(error),
-                _ if raw.status.is_success() => {
-                    let (worst_family, violation) = worst(&report);
-                    if violation > feasibility_tol || violation.is_nan() {
-                        Status::ReportedSuccessButInfeasible {
-                            worst_family,
-                            violation,
-                        }
-                    } else {
-                        raw.status
-                    }
-                }
-                _ => raw.status,
-            };
-            (status, Some(report))
-        }
-    };
+    let (status, report) = recheck(p, &raw, feasibility_tol);
     SolveResult {
         solver: solver.to_string(),
         status,
@@ -153,6 +133,35 @@ pub(crate) fn finish(
         time_total,
         time_in_evaluations,
         time_in_solver: time_total.saturating_sub(time_in_evaluations),
+    }
+}
+
+/// The model's report at the raw outcome's point and the final status (see [`finish`]).
+pub(crate) fn recheck(
+    p: &Problem,
+    raw: &RawOutcome,
+    feasibility_tol: f64,
+) -> (Status, Option<PointReport>) {
+    match p.report(&raw.x, raw.multipliers.as_ref()) {
+        Err(error) => (eval_status(error), None),
+        Ok(report) => {
+            let status = match &raw.eval_error {
+                Some(error) if !raw.status.is_success() => eval_status(error.clone()),
+                _ if raw.status.is_success() => {
+                    let (worst_family, violation) = worst(&report);
+                    if violation > feasibility_tol || violation.is_nan() {
+                        Status::ReportedSuccessButInfeasible {
+                            worst_family,
+                            violation,
+                        }
+                    } else {
+                        raw.status.clone()
+                    }
+                }
+                _ => raw.status.clone(),
+            };
+            (status, Some(report))
+        }
     }
 }
 

@@ -252,6 +252,10 @@ pub trait Solver: Send + Sync {
     /// `Ok` when the solver takes the problem; otherwise why not, naming the family or term.
     fn supports(&self, p: &Problem) -> Result<(), Unsupported>;
 
+    /// The largest violation the model's recheck of a returned point accepts (the backend's
+    /// `feasibility_tol` setting).
+    fn feasibility_tol(&self) -> f64;
+
     /// Solves `p` from `start`, reporting progress to `obs`.
     ///
     /// Returns `Err` only when the solve cannot run (not available, unsupported, bad options or

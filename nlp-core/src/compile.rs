@@ -2,7 +2,7 @@
 //! Jacobian and of the Hessian from which variables each block reads.
 
 use crate::model::{Class, Entry, Model, Reads};
-use crate::problem::{group_label, BlockPlan, Compiled, FamilyInfo, Problem};
+use crate::problem::{group_label, jacobian_pattern, BlockPlan, Compiled, FamilyInfo, Problem};
 use crate::stats::Counters;
 use crate::ModelError;
 use std::collections::HashMap;
@@ -79,6 +79,13 @@ fn plan_entry(
             }
         }
         plans.push(BlockPlan {
+            block: b,
+            row_off: if row_off == usize::MAX {
+                0
+            } else {
+                row_off + b * rpb
+            },
+            rows: None,
             index,
             inputs,
             free,
@@ -178,18 +185,8 @@ impl Model {
                 plans,
             });
         }
-        let (mut jac_rows, mut jac_cols) =
-            (Vec::with_capacity(jac_next), Vec::with_capacity(jac_next));
-        for c in &cfams {
-            for (b, p) in c.plans.iter().enumerate() {
-                for r in 0..c.rows_per_block {
-                    for &(_, f) in &p.free {
-                        jac_rows.push(c.row_off + b * c.rows_per_block + r);
-                        jac_cols.push(f);
-                    }
-                }
-            }
-        }
+        let (jac_rows, jac_cols) = jacobian_pattern(&cfams);
+        debug_assert_eq!(jac_rows.len(), jac_next);
         let (hess_rows, hess_cols) = hess_pairs.into_iter().unzip();
         Ok(Problem {
             name,
@@ -209,6 +206,7 @@ impl Model {
             hess_cols,
             info,
             counters: Counters::default(),
+            row_origin: None,
         })
     }
 }

@@ -67,6 +67,25 @@ pub enum ModelError {
         /// How many there are.
         len: usize,
     },
+    /// A block's parameters cannot change while a restricted copy of the problem
+    /// ([`crate::Problem::restrict`]) shares it.
+    #[error(
+        "the parameters of `{name}` cannot change while a restricted problem shares its block"
+    )]
+    SharedBlock {
+        /// The term or family.
+        name: String,
+    },
+    /// A row index outside the problem.
+    #[error("{what}: row {row} is out of range (the problem has {m} rows)")]
+    RowOutOfRange {
+        /// Who gave it.
+        what: String,
+        /// The row.
+        row: usize,
+        /// How many rows there are.
+        m: usize,
+    },
     /// The same variable is read twice by one block.
     #[error("{family}[{block}] reads variable {variable} twice")]
     DuplicateRead {

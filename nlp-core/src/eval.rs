@@ -146,12 +146,23 @@ impl Problem {
     fn constraints_inner(&self, x: &[f64], g: &mut [f64]) -> Result<(), EvalError> {
         check_len("g", self.m(), g.len())?;
         let full = self.full_checked(x)?;
-        let mut local = Vec::new();
+        let (mut local, mut out) = (Vec::new(), Vec::new());
         for c in &self.families {
             let r = c.rows_per_block;
-            for b in 0..c.plans.len() {
-                let off = c.row_off + b * r;
-                Self::block_values(c, b, &full, &mut local, &mut g[off..off + r])?;
+            for (b, p) in c.plans.iter().enumerate() {
+                match &p.rows {
+                    None => {
+                        let rows = &mut g[p.row_off..p.row_off + r];
+                        Self::block_values(c, b, &full, &mut local, rows)?;
+                    }
+                    Some(rows) => {
+                        out.resize(r, 0.0);
+                        Self::block_values(c, b, &full, &mut local, &mut out)?;
+                        for (j, &l) in rows.iter().enumerate() {
+                            g[p.row_off + j] = out[l];
+                        }
+                    }
+                }
             }
         }
         Ok(())
@@ -204,20 +215,23 @@ impl Problem {
                     || c.entry.block.jacobian(&p.index, &local, &mut out, &mut jac),
                 )?;
                 let nf = p.free.len();
-                for row in 0..r {
+                for j in 0..c.emitted(p) {
+                    let row = Compiled::block_row(p, j);
                     for (q, &(pos, _)) in p.free.iter().enumerate() {
                         let v = jac[row * k + pos];
                         if !v.is_finite() {
                             return Err(non_finite(c, b, "Jacobian", &local));
                         }
-                        vals[p.jac_off + row * nf + q] = v;
+                        vals[p.jac_off + j * nf + q] = v;
                     }
                 }
                 if let Some(g) = g.as_deref_mut() {
                     if out.iter().any(|v| !v.is_finite()) {
                         return Err(non_finite(c, b, "value", &local));
                     }
-                    g[c.row_off + b * r..c.row_off + (b + 1) * r].copy_from_slice(&out);
+                    for j in 0..c.emitted(p) {
+                        g[p.row_off + j] = out[Compiled::block_row(p, j)];
+                    }
                 }
             }
         }
@@ -250,7 +264,7 @@ impl Problem {
         check_len("Hessian values", self.hess_rows.len(), vals.len())?;
         let full = self.full_checked(x)?;
         vals.fill(0.0);
-        let (mut local, mut h) = (Vec::new(), Vec::new());
+        let (mut local, mut h, mut spread) = (Vec::new(), Vec::new(), Vec::new());
         let one = [obj_factor];
         let entries = self
             .terms
@@ -266,7 +280,17 @@ impl Problem {
                 let w: &[f64] = if is_term {
                     &one
                 } else {
-                    &lambda[c.row_off + b * r..c.row_off + (b + 1) * r]
+                    match &p.rows {
+                        None => &lambda[p.row_off..p.row_off + r],
+                        Some(rows) => {
+                            spread.clear();
+                            spread.resize(r, 0.0);
+                            for (j, &l) in rows.iter().enumerate() {
+                                spread[l] = lambda[p.row_off + j];
+                            }
+                            &spread
+                        }
+                    }
                 };
                 if w.iter().all(|&v| v == 0.0) || p.free.is_empty() {
                     continue;

@@ -4,6 +4,7 @@ use crate::block::ErasedBlock;
 use crate::index::IndexSet;
 use crate::vars::{Sel, VarGroup, Vars};
 use crate::{Block, ModelError};
+use std::sync::Arc;
 
 /// The algebraic class of a term or family, for backends that only take some classes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -26,9 +27,10 @@ impl std::fmt::Display for Class {
     }
 }
 
-type ReadsFn = Box<dyn Fn(&[usize]) -> Vec<Sel> + Send + Sync>;
+type ReadsFn = Arc<dyn Fn(&[usize]) -> Vec<Sel> + Send + Sync>;
 
 /// Which variables the blocks of a term or family read.
+#[derive(Clone)]
 pub(crate) enum Reads {
     /// Every block reads the same variables.
     Same(Vec<Sel>),
@@ -36,7 +38,9 @@ pub(crate) enum Reads {
     PerBlock(ReadsFn),
 }
 
-/// A declared objective term or constraint family.
+/// A declared objective term or constraint family. Clones share the block (a restricted
+/// problem, [`crate::Problem::restrict`], evaluates the same blocks as its parent).
+#[derive(Clone)]
 pub(crate) struct Entry {
     pub name: String,
     pub class: Class,
@@ -50,7 +54,7 @@ pub(crate) struct Entry {
     /// Per row, for families; empty for terms.
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
-    pub block: Box<dyn ErasedBlock>,
+    pub block: Arc<dyn ErasedBlock>,
 }
 
 /// A nonlinear program being declared. [`Model::compile`] turns it into a [`crate::Problem`].
@@ -117,7 +121,7 @@ impl Model {
             index: IndexSet::scalar(),
             reads: None,
             class: Class::Nonlinear,
-            block: Box::new(block),
+            block: Arc::new(block),
         }
     }
 
@@ -138,7 +142,7 @@ impl Model {
             reads: None,
             class: Class::Nonlinear,
             bounds: RowBounds::Uniform(f64::NEG_INFINITY, 0.0),
-            block: Box::new(block),
+            block: Arc::new(block),
         }
     }
 
@@ -315,7 +319,7 @@ pub struct TermBuilder<'m> {
     index: IndexSet,
     reads: Option<Reads>,
     class: Class,
-    block: Box<dyn ErasedBlock>,
+    block: Arc<dyn ErasedBlock>,
 }
 
 impl TermBuilder<'_> {
@@ -331,7 +335,7 @@ impl TermBuilder<'_> {
     }
     /// The variables read by a block, from its index tuple.
     pub fn reads_with(mut self, f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static) -> Self {
-        self.reads = Some(Reads::PerBlock(Box::new(f)));
+        self.reads = Some(Reads::PerBlock(Arc::new(f)));
         self
     }
     /// The term's class (nonlinear unless told).
@@ -380,7 +384,7 @@ pub struct FamilyBuilder<'m> {
     reads: Option<Reads>,
     class: Class,
     bounds: RowBounds,
-    block: Box<dyn ErasedBlock>,
+    block: Arc<dyn ErasedBlock>,
 }
 
 impl FamilyBuilder<'_> {
@@ -397,7 +401,7 @@ impl FamilyBuilder<'_> {
     }
     /// The variables read by a block, from the values of its index tuple.
     pub fn reads_with(mut self, f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static) -> Self {
-        self.reads = Some(Reads::PerBlock(Box::new(f)));
+        self.reads = Some(Reads::PerBlock(Arc::new(f)));
         self
     }
     /// The family's class (nonlinear unless told).

@@ -8,6 +8,7 @@ use crate::stats::{Counters, EvalStats};
 use crate::vars::VarGroup;
 use crate::ModelError;
 use std::ops::Range;
+use std::sync::Arc;
 
 /// What a backend or a report needs to know about one constraint family.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,9 +28,18 @@ pub struct FamilyInfo {
 }
 
 /// How one block is laid out in the problem.
+#[derive(Clone)]
 pub(crate) struct BlockPlan {
+    /// The block's number in its entry's block index set (for labels).
+    pub block: usize,
     /// Values of the block's index tuple.
     pub index: Vec<usize>,
+    /// The problem row of the block's first row it emits (families only).
+    pub row_off: usize,
+    /// The rows of the block (0..rows_per_block) the problem carries, in increasing order;
+    /// `None`: all of them. Only a restricted problem ([`Problem::restrict`]) leaves some out;
+    /// the block still computes all its rows.
+    pub rows: Option<Vec<usize>>,
     /// Full-vector indices of the variables the block reads, in its order.
     pub inputs: Vec<usize>,
     /// (position among the inputs, free index) of the inputs that are not fixed.
@@ -41,6 +51,7 @@ pub(crate) struct BlockPlan {
 }
 
 /// A term or family with its layout.
+#[derive(Clone)]
 pub(crate) struct Compiled {
     pub entry: Entry,
     pub row_off: usize,
@@ -49,9 +60,49 @@ pub(crate) struct Compiled {
 }
 
 impl Compiled {
+    /// The label of plan `b`'s block.
     pub fn block_label(&self, b: usize) -> String {
-        labelled(&self.entry.name, &self.entry.blocks.label(b))
+        labelled(
+            &self.entry.name,
+            &self.entry.blocks.label(self.plans[b].block),
+        )
     }
+
+    /// Number of problem rows plan `p` emits.
+    pub fn emitted(&self, p: &BlockPlan) -> usize {
+        p.rows.as_ref().map_or(self.rows_per_block, |r| r.len())
+    }
+
+    /// The block row (0..rows_per_block) of the `j`-th row plan `p` emits.
+    #[inline]
+    pub fn block_row(p: &BlockPlan, j: usize) -> usize {
+        p.rows.as_ref().map_or(j, |r| r[j])
+    }
+
+    /// The position in the entry's index set of problem row `row` (a row of this family).
+    pub fn local_row(&self, row: usize) -> usize {
+        let at = self.plans.partition_point(|p| p.row_off <= row);
+        match at.checked_sub(1).map(|i| &self.plans[i]) {
+            Some(p) => p.block * self.rows_per_block + Self::block_row(p, row - p.row_off),
+            None => row.saturating_sub(self.row_off),
+        }
+    }
+}
+
+/// The Jacobian's structure: for every family, block and emitted row, one entry per free input.
+pub(crate) fn jacobian_pattern(families: &[Compiled]) -> (Vec<usize>, Vec<usize>) {
+    let (mut rows, mut cols) = (Vec::new(), Vec::new());
+    for c in families {
+        for p in &c.plans {
+            for j in 0..c.emitted(p) {
+                for &(_, f) in &p.free {
+                    rows.push(p.row_off + j);
+                    cols.push(f);
+                }
+            }
+        }
+    }
+    (rows, cols)
 }
 
 /// A compiled model. Structure (dimensions, sparsity) is fixed; parameters (the blocks' fields),
@@ -75,6 +126,8 @@ pub struct Problem {
     pub(crate) hess_cols: Vec<usize>,
     pub(crate) info: Vec<FamilyInfo>,
     pub(crate) counters: Counters,
+    /// For a restricted problem, the row of the original problem each row is.
+    pub(crate) row_origin: Option<Vec<usize>>,
 }
 
 /// The label `group[i]` of entry `full` of the full variable vector.
@@ -152,7 +205,7 @@ impl Problem {
         match self.info.iter().position(|f| f.rows.contains(&row)) {
             Some(fi) => {
                 let f = &self.families[fi];
-                labelled(&f.entry.name, &f.entry.index.label(row - f.row_off))
+                labelled(&f.entry.name, &f.entry.index.label(f.local_row(row)))
             }
             None => format!("row {row} (out of range)"),
         }
@@ -262,7 +315,11 @@ impl Problem {
             .chain(self.families.iter_mut())
             .find(|c| c.entry.name == name)
             .ok_or_else(|| Self::unknown(name))?;
-        let block = c.entry.block.as_any_mut().downcast_mut::<B>();
+        let shared = ModelError::SharedBlock {
+            name: name.to_string(),
+        };
+        let block = Arc::get_mut(&mut c.entry.block).ok_or(shared)?;
+        let block = block.as_any_mut().downcast_mut::<B>();
         block.ok_or_else(|| Self::wrong_type::<B>(name))
     }
 
@@ -276,6 +333,99 @@ impl Problem {
             .ok_or_else(|| Self::unknown(name))?;
         let block = c.entry.block.as_any().downcast_ref::<B>();
         block.ok_or_else(|| Self::wrong_type::<B>(name))
+    }
+
+    /// A copy of the problem that carries only the rows `keep` of this one (any order; repeats
+    /// are ignored), in their original order: the working set of an active-set scheme. The
+    /// variables, bounds, start, objective and the Hessian's structure are the same; the copy
+    /// shares the blocks (their parameters cannot change while it exists) and evaluates only
+    /// the blocks that hold a kept row (each whole, as it computes all its rows at once).
+    /// Row labels stay those of the original rows; [`Problem::origin_row`] maps back.
+    pub fn restrict(&self, keep: &[usize]) -> Result<Problem, ModelError> {
+        let mut keep = keep.to_vec();
+        keep.sort_unstable();
+        keep.dedup();
+        if let Some(&r) = keep.last().filter(|&&r| r >= self.m()) {
+            return Err(ModelError::RowOutOfRange {
+                what: format!("rows kept by a restriction of `{}`", self.name),
+                row: r,
+                m: self.m(),
+            });
+        }
+        let mut next = keep.iter().copied().peekable();
+        let (mut g_lower, mut g_upper, mut origin) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut families, mut info) = (Vec::new(), Vec::new());
+        let mut jac_off = 0;
+        for c in &self.families {
+            let first = g_lower.len();
+            let mut plans = Vec::new();
+            for p in &c.plans {
+                let end = p.row_off + c.emitted(p);
+                let mut rows = Vec::new();
+                while let Some(r) = next.next_if(|&r| r < end) {
+                    rows.push(Compiled::block_row(p, r - p.row_off));
+                    origin.push(self.origin_row(r));
+                    g_lower.push(self.g_lower[r]);
+                    g_upper.push(self.g_upper[r]);
+                }
+                if rows.is_empty() {
+                    continue;
+                }
+                let n_rows = rows.len();
+                plans.push(BlockPlan {
+                    row_off: g_lower.len() - n_rows,
+                    jac_off,
+                    rows: (n_rows < c.rows_per_block).then_some(rows),
+                    ..p.clone()
+                });
+                jac_off += n_rows * p.free.len();
+            }
+            let rows = first..g_lower.len();
+            info.push(FamilyInfo {
+                name: c.entry.name.clone(),
+                class: c.entry.class,
+                equality_rows: rows.clone().filter(|&r| g_lower[r] == g_upper[r]).count(),
+                rows,
+                blocks: plans.len(),
+                rows_per_block: c.rows_per_block,
+            });
+            families.push(Compiled {
+                entry: c.entry.clone(),
+                row_off: first,
+                rows_per_block: c.rows_per_block,
+                plans,
+            });
+        }
+        let (jac_rows, jac_cols) = jacobian_pattern(&families);
+        Ok(Problem {
+            name: self.name.clone(),
+            groups: self.groups.clone(),
+            terms: self.terms.clone(),
+            families,
+            free_to_full: self.free_to_full.clone(),
+            template: self.template.clone(),
+            x_lower: self.x_lower.clone(),
+            x_upper: self.x_upper.clone(),
+            start: self.start.clone(),
+            g_lower,
+            g_upper,
+            jac_rows,
+            jac_cols,
+            hess_rows: self.hess_rows.clone(),
+            hess_cols: self.hess_cols.clone(),
+            info,
+            counters: Counters::default(),
+            row_origin: Some(origin),
+        })
+    }
+
+    /// The row of the original (compiled) problem that row `row` of this one is: `row` itself
+    /// unless the problem was made by [`Problem::restrict`].
+    pub fn origin_row(&self, row: usize) -> usize {
+        self.row_origin
+            .as_ref()
+            .and_then(|o| o.get(row).copied())
+            .unwrap_or(row)
     }
 
     /// Counts and times of the evaluations since the problem was compiled.

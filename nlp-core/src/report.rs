@@ -224,11 +224,7 @@ impl Problem {
         let mut families = Vec::new();
         for (c, info) in self.families.iter().zip(self.families()) {
             rows_by_class[c.entry.class as usize] += info.rows.len();
-            let nnz: usize = c
-                .plans
-                .iter()
-                .map(|p| p.free.len() * c.rows_per_block)
-                .sum();
+            let nnz: usize = c.plans.iter().map(|p| p.free.len() * c.emitted(p)).sum();
             families.push(FamilyStats {
                 name: info.name.clone(),
                 class: info.class,
@@ -287,7 +283,7 @@ impl Problem {
             families.push(FamilyViolation {
                 name: info.name.clone(),
                 worst,
-                label: at.map(|r| labelled(&c.entry.name, &c.entry.index.label(r - c.row_off))),
+                label: at.map(|r| labelled(&c.entry.name, &c.entry.index.label(c.local_row(r)))),
                 min_slack,
             });
         }

@@ -77,6 +77,20 @@ impl EvalStats {
     pub fn calls(&self) -> u64 {
         self.all().iter().map(|c| c.calls).sum()
     }
+    /// The counts and times of `self` and `other` together (e.g. of several problems).
+    pub fn plus(&self, other: &EvalStats) -> EvalStats {
+        let s = |a: EvalCount, b: EvalCount| EvalCount {
+            calls: a.calls + b.calls,
+            nanos: a.nanos + b.nanos,
+        };
+        EvalStats {
+            f: s(self.f, other.f),
+            grad: s(self.grad, other.grad),
+            g: s(self.g, other.g),
+            jac: s(self.jac, other.jac),
+            hess: s(self.hess, other.hess),
+        }
+    }
     /// What happened between `earlier` and `self`.
     pub fn since(&self, earlier: &EvalStats) -> EvalStats {
         let d = |a: EvalCount, b: EvalCount| EvalCount {

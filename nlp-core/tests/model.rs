@@ -589,3 +589,142 @@ fn constraints_and_jacobian_in_one_pass_agree() {
     p.constraints_and_jacobian(&x, &mut g2, &mut j2).unwrap();
     assert_eq!((g1, j1), (g2, j2));
 }
+
+// ---------------------------------------------------------------- restricted problems
+
+/// A chain with a fixed variable: `link` (4 blocks of 2 rows) and `cube` (5 one-row blocks).
+fn chain_with_cubes() -> Problem {
+    struct Cube;
+    impl Block for Cube {
+        fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+            out[0] = x[0] * x[0] * x[0];
+        }
+    }
+    let mut m = Model::new("chain");
+    let x = m
+        .variables("x", 5)
+        .start_all(1.0)
+        .fix(2, 0.5)
+        .add()
+        .unwrap();
+    m.objective("sq", SumSq)
+        .over(IndexSet::range("i", 0..5))
+        .reads_with(move |i| vec![x.at(i[0])])
+        .add()
+        .unwrap();
+    m.constraints(
+        "link",
+        IndexSet::range("i", 0..4).times_named("r", &["diff", "prod"]),
+        Link,
+    )
+    .block_dims(1)
+    .reads_with(move |i| vec![x.at(i[0]), x.at(i[0] + 1)])
+    .bounds_with(|i| (-1.0 - i[0] as f64, 2.0 + i[1] as f64))
+    .add()
+    .unwrap();
+    m.constraints("cube", IndexSet::range("i", 0..5), Cube)
+        .reads_with(move |i| vec![x.at(i[0])])
+        .upper(8.0)
+        .add()
+        .unwrap();
+    m.compile().unwrap()
+}
+
+fn dense_jacobian(p: &Problem, x: &[f64]) -> Vec<Vec<f64>> {
+    let (r, c) = p.jacobian_structure();
+    let mut vals = vec![0.0; r.len()];
+    p.jacobian_values(x, &mut vals).unwrap();
+    let mut d = vec![vec![0.0; p.n()]; p.m()];
+    for ((&i, &j), v) in r.iter().zip(c).zip(vals) {
+        d[i][j] += v;
+    }
+    d
+}
+
+#[test]
+fn a_restricted_problem_is_the_full_one_on_its_rows() {
+    let full = chain_with_cubes();
+    assert_eq!(full.m(), 13);
+    // Unsorted, with a repeat: rows link[i=0,r=diff], link[i=1,r=prod], cube[i=1], cube[i=4].
+    let keep = [12, 3, 0, 3, 9];
+    let kept = [0, 3, 9, 12];
+    let sub = full.restrict(&keep).unwrap();
+    assert_eq!((sub.n(), sub.m()), (full.n(), 4));
+    for (i, &r) in kept.iter().enumerate() {
+        assert_eq!(sub.origin_row(i), r);
+        assert_eq!(sub.row_label(i), full.row_label(r));
+        assert_eq!(sub.g_lower()[i], full.g_lower()[r]);
+        assert_eq!(sub.g_upper()[i], full.g_upper()[r]);
+    }
+    assert_eq!(sub.row_label(1), "link[i=1,r=prod]");
+    let fams = sub.families();
+    assert_eq!((fams[0].rows.clone(), fams[0].blocks), (0..2, 2));
+    assert_eq!((fams[1].rows.clone(), fams[1].blocks), (2..4, 2));
+
+    let x = [0.3, -1.2, 2.5, 0.7];
+    let (mut g, mut gs) = (vec![0.0; 13], vec![0.0; 4]);
+    full.constraints(&x, &mut g).unwrap();
+    sub.constraints(&x, &mut gs).unwrap();
+    let (dj, djs) = (dense_jacobian(&full, &x), dense_jacobian(&sub, &x));
+    let mut gs2 = vec![0.0; 4];
+    let mut vals = vec![0.0; sub.jacobian_structure().0.len()];
+    sub.constraints_and_jacobian(&x, &mut gs2, &mut vals)
+        .unwrap();
+    for (i, &r) in kept.iter().enumerate() {
+        assert_eq!(gs[i], g[r], "row {r}");
+        assert_eq!(gs2[i], g[r], "row {r}");
+        assert_eq!(djs[i], dj[r], "row {r}");
+    }
+    // Only the kept rows' entries are in the Jacobian: 2 + 1 + 1 + 1 (x[2] is fixed, so
+    // link[i=1] reads one free variable).
+    assert_eq!(sub.jacobian_structure().0.len(), 2 + 1 + 1 + 1);
+
+    // The Hessian with the restricted multipliers is the full one with zeros elsewhere.
+    let lam_sub = [0.7, -1.3, 0.4, 2.1];
+    let mut lam = vec![0.0; 13];
+    for (i, &r) in kept.iter().enumerate() {
+        lam[r] = lam_sub[i];
+    }
+    assert_eq!(sub.hessian_structure(), full.hessian_structure());
+    let nh = full.hessian_structure().0.len();
+    let (mut h, mut hs) = (vec![0.0; nh], vec![0.0; nh]);
+    full.hessian_values(&x, 0.5, &lam, &mut h).unwrap();
+    sub.hessian_values(&x, 0.5, &lam_sub, &mut hs).unwrap();
+    assert_eq!(h, hs);
+
+    // Reports speak of the restricted rows, labelled as in the full problem.
+    let rep = sub.report(&[0.3, -1.2, 2.5, 2.1], None).unwrap();
+    let cube = rep.families.iter().find(|f| f.name == "cube").unwrap();
+    assert!((cube.worst - (2.1f64.powi(3) - 8.0)).abs() < 1e-12);
+    assert_eq!(cube.label.as_deref(), Some("cube[i=4]"));
+
+    // A restriction of a restriction maps back to the original rows.
+    let sub2 = sub.restrict(&[1, 3]).unwrap();
+    assert_eq!((sub2.origin_row(0), sub2.origin_row(1)), (3, 12));
+    assert_eq!(sub2.row_label(0), "link[i=1,r=prod]");
+    // Every row kept: the same problem.
+    let all: Vec<usize> = (0..13).collect();
+    let same = full.restrict(&all).unwrap();
+    let mut g3 = vec![0.0; 13];
+    same.constraints(&x, &mut g3).unwrap();
+    assert_eq!(g3, g);
+    assert_eq!(same.jacobian_structure(), full.jacobian_structure());
+    // No row kept: only the objective.
+    let none = full.restrict(&[]).unwrap();
+    assert_eq!(none.m(), 0);
+    assert!((none.objective(&x).unwrap() - full.objective(&x).unwrap()).abs() < 1e-15);
+}
+
+#[test]
+fn restriction_errors_and_shared_blocks() {
+    let mut full = chain_with_cubes();
+    match full.restrict(&[2, 13]) {
+        Err(ModelError::RowOutOfRange { row: 13, m: 13, .. }) => {}
+        other => panic!("{:?}", other.map(|p| p.m())),
+    }
+    let sub = full.restrict(&[1]).unwrap();
+    let e = full.block_mut::<Link>("link").map(|_| ()).unwrap_err();
+    assert!(e.to_string().contains("`link`"), "{e}");
+    drop(sub);
+    assert!(full.block_mut::<Link>("link").is_ok());
+}

@@ -3,7 +3,7 @@
 //! the table top, out of reach (the table rows keep every sphere above it): their rows are all
 //! inactive but still evaluated, which is the case the issue asks about.
 //!
-//! `cargo run --release -p tasks --example pb_scaling -- SCENARIO [--screening] [--n-t 10,20,50]
+//! `cargo run --release -p tasks --example pb_scaling -- SCENARIO [--screening] [--working-set] [--n-t 10,20,50]
 //! [--obstacles 0,8,16,32] [--reps 3]`: prints a markdown table with medians over the reps.
 
 use robot_model::Ellipsoid;
@@ -29,10 +29,12 @@ fn main() -> anyhow::Result<()> {
     let mut obstacles = vec![0, 8, 16, 32];
     let mut reps = 3;
     let mut screening = false;
+    let mut working_set = false;
     let mut it = args.iter().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--screening" => screening = true,
+            "--working-set" => working_set = true,
             "--n-t" => n_ts = list(it.next().map_or("", |s| s)),
             "--obstacles" => obstacles = list(it.next().map_or("", |s| s)),
             "--reps" => reps = it.next().and_then(|s| s.parse().ok()).unwrap_or(3),
@@ -43,7 +45,7 @@ fn main() -> anyhow::Result<()> {
     let solver = build_solver(&base.solver, None)?;
     let table_z = base.robot.table_height;
     println!(
-        "| N_T | extra obstacles | screening | M (full) | iterations | time_s (median of {reps}) | in evaluations |"
+        "| N_T | extra obstacles | mode | M (full) | iterations | time_s (median of {reps}) | in evaluations |"
     );
     println!("|---:|---:|:---:|---:|---:|---:|---:|");
     let mut cases: Vec<(usize, usize)> = n_ts.iter().map(|&n| (n, 0)).collect();
@@ -53,6 +55,7 @@ fn main() -> anyhow::Result<()> {
         sc.movements.truncate(1);
         sc.settings.n_t = n_t;
         sc.settings.screening = screening;
+        sc.settings.working_set = working_set;
         for e in 0..extra {
             let (ix, iy) = (e % 4, e / 4);
             sc.objects.push(SceneObject {
@@ -83,7 +86,12 @@ fn main() -> anyhow::Result<()> {
         }
         println!(
             "| {n_t} | {extra} | {} | {m} | {its} | {:.3} | {:.3} |",
-            if screening { "on" } else { "off" },
+            match (screening, working_set) {
+                (true, true) => "screening + working set",
+                (true, false) => "screening",
+                (false, true) => "working set",
+                (false, false) => "off",
+            },
             median(t),
             median(te)
         );

@@ -138,6 +138,18 @@ pub struct ProblemOut {
     pub max_violation: f64,
     /// Per family: name, rows, worst violation, smallest slack.
     pub families: Vec<FamilyOut>,
+    /// With `working_set = true`: the solves and the rows of the last working set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub working_set: Option<WorkingSetOut>,
+}
+
+/// How a problem solved by working sets went ([`ProblemOut::working_set`]).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+pub struct WorkingSetOut {
+    /// Solves (rounds), the fallback to the whole problem included.
+    pub rounds: usize,
+    /// Rows of the last working set (of the problem's `m`).
+    pub rows: usize,
 }
 
 /// A family's line in [`ProblemOut`].

@@ -48,6 +48,11 @@ pub struct PlannerSettings {
     /// any row is violated. The answer satisfies every row; the optimum may differ from the
     /// unscreened one by the solver's tolerance. Off by default.
     pub screening: bool,
+    /// Solve every problem by working sets ([`backends::working_set`]): first with the rows
+    /// that can become active within a short step of the start, then with the rows violated or
+    /// nearly active at each answer added, until the answer satisfies every row. Off by
+    /// default.
+    pub working_set: bool,
 }
 
 /// Screening keeps a pair whose gap (a lower bound on the distance between the sphere and the
@@ -103,6 +108,7 @@ impl Default for PlannerSettings {
             limit_margin: 1f64.to_radians(),
             sample_margin: 0.1,
             screening: false,
+            working_set: false,
         }
     }
 }

@@ -227,6 +227,7 @@ impl Scenario {
             limit_margin: s.limit_margin_deg.to_radians(),
             sample_margin: s.sample_margin,
             screening: s.screening,
+            working_set: s.working_set,
         };
         settings
             .validate()

@@ -4,7 +4,7 @@
 
 use crate::plan::{
     CarriedOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SegmentOut, SettingsOut,
-    TargetOut, SCHEMA,
+    TargetOut, WorkingSetOut, SCHEMA,
 };
 use crate::problems::{
     bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,
@@ -134,13 +134,31 @@ impl Planner<'_> {
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         self.progress.start(name, p.n(), p.m());
         self.progress.problem(p);
-        let r = self
-            .solver
-            .solve(p, &Start::of(p), &mut backends::NoObserver)
-            .map_err(|e| PlanError::Solver {
-                problem: name.to_string(),
-                message: e.to_string(),
-            })?;
+        let mut working_set = None;
+        let r = if self.sc.settings.working_set {
+            backends::solve_working_set(
+                self.solver,
+                p,
+                &Start::of(p),
+                &mut backends::NoObserver,
+                &backends::WorkingSetOptions::default(),
+            )
+            .map(|w| {
+                let rows = w.working_set.len();
+                working_set = Some(WorkingSetOut {
+                    rounds: w.rounds.len(),
+                    rows,
+                });
+                w.result
+            })
+        } else {
+            self.solver
+                .solve(p, &Start::of(p), &mut backends::NoObserver)
+        };
+        let r = r.map_err(|e| PlanError::Solver {
+            problem: name.to_string(),
+            message: e.to_string(),
+        })?;
         let families = r
             .report
             .as_ref()
@@ -171,6 +189,7 @@ impl Planner<'_> {
             time_eval_s: r.time_in_evaluations.as_secs_f64(),
             max_violation: r.max_violation(),
             families,
+            working_set,
         };
         self.progress.done(&row);
         if !r.status.is_success() {

@@ -1,5 +1,5 @@
-//! Screening of the bounce problems (issue 6): the screened answer satisfies every row of the
-//! full problem, and the plan describes the full problem.
+//! Screening of the bounce problems and working-set solves (issue 6): the answer satisfies
+//! every row of the full problem, and the plan describes the full problem.
 
 use tasks::problems::PairSet;
 use tasks::scenario::Scenario;
@@ -7,6 +7,16 @@ use tasks::sequence::{plan, Quiet};
 use tasks::solver_setup::build_solver;
 
 fn first_movement(screening: bool) -> tasks::plan::ProblemOut {
+    movement_one(|s| s.screening = screening)
+        .into_iter()
+        .find(|r| r.kind == "bounce")
+        .expect("a bounce problem")
+}
+
+/// The problems of the first movement at N_T = 6, with `settings` changed.
+fn movement_one(
+    settings: impl FnOnce(&mut tasks::problems::PlannerSettings),
+) -> Vec<tasks::plan::ProblemOut> {
     let mut sc = Scenario::from_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../scenarios/toy-vehicle.toml"
@@ -14,15 +24,34 @@ fn first_movement(screening: bool) -> tasks::plan::ProblemOut {
     .expect("the toy-vehicle scenario");
     sc.movements.truncate(1);
     sc.settings.n_t = 6;
-    sc.settings.screening = screening;
+    settings(&mut sc.settings);
     let solver = build_solver(&sc.solver, None).expect("ipopt");
     let p = plan(&sc, solver.as_ref(), &mut Quiet).expect("a plan");
-    p.movements[0]
-        .problems
-        .iter()
-        .find(|r| r.kind == "bounce")
-        .expect("a bounce problem")
-        .clone()
+    p.movements[0].problems.clone()
+}
+
+#[test]
+fn working_set_answers_satisfy_every_row_of_the_whole_problems() {
+    let full = movement_one(|_| {});
+    let ws = movement_one(|s| s.working_set = true);
+    assert_eq!(ws.len(), full.len());
+    for (w, f) in ws.iter().zip(&full) {
+        assert_eq!(w.status, "optimal", "{}", w.name);
+        assert_eq!((w.n, w.m), (f.n, f.m), "{}", w.name);
+        assert!(f.working_set.is_none());
+        let set = w.working_set.expect("working-set record");
+        assert!(set.rounds >= 1);
+        assert!(set.rows < w.m, "{}: {} of {}", w.name, set.rows, w.m);
+        assert!(w.max_violation <= 1e-6, "{}: {}", w.name, w.max_violation);
+        for fam in &w.families {
+            assert!(fam.worst_violation <= 1e-6, "{}", fam.name);
+        }
+    }
+    // The final posture problem reaches the same optimum as the whole problem.
+    let (wa, fa) = (&ws[0], &full[0]);
+    assert_eq!(wa.kind, "final");
+    let rel = (wa.objective - fa.objective).abs() / fa.objective;
+    assert!(rel < 1e-6, "{} vs {}", wa.objective, fa.objective);
 }
 
 #[test]

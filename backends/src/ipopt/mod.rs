@@ -65,6 +65,10 @@ impl Ipopt {
 }
 
 impl Solver for Ipopt {
+    fn feasibility_tol(&self) -> f64 {
+        self.settings.feasibility_tol
+    }
+
     fn name(&self) -> &str {
         match self.settings.hessian {
             Hessian::Exact => "ipopt",

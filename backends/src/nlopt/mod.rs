@@ -253,6 +253,10 @@ impl Nlopt {
 }
 
 impl Solver for Nlopt {
+    fn feasibility_tol(&self) -> f64 {
+        self.settings.feasibility_tol
+    }
+
     fn name(&self) -> &str {
         self.settings.algorithm.name()
     }

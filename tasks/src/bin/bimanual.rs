@@ -38,6 +38,9 @@ enum Command {
         /// Screen far-apart pairs out of the bounce problems (overrides the scenario).
         #[arg(long)]
         screening: bool,
+        /// Solve every problem by working sets (overrides the scenario).
+        #[arg(long)]
+        working_set: bool,
     },
     /// Every available backend on every problem of the scenario (the sequence follows the
     /// scenario's solver); one table.
@@ -93,6 +96,12 @@ impl Progress for Printer {
         eprintln!("solving {problem} ({n} variables, {m} rows) ...");
     }
     fn done(&mut self, r: &ProblemOut) {
+        if let Some(w) = &r.working_set {
+            eprintln!(
+                "  {}: working set of {} of {} rows after {} solve(s)",
+                r.name, w.rows, r.m, w.rounds
+            );
+        }
         if self.timings {
             eprintln!(
                 "  {}: {} in {:.3} s ({:.3} s in evaluations, {:.3} s in the solver)",
@@ -129,7 +138,15 @@ fn run(cli: Cli) -> Result<()> {
             out,
             timings,
             screening,
-        } => plan_cmd(&scenario, solver.as_deref(), &out, timings, screening),
+            working_set,
+        } => plan_cmd(
+            &scenario,
+            solver.as_deref(),
+            &out,
+            timings,
+            screening,
+            working_set,
+        ),
         Command::Compare { scenario } => {
             let sc = Scenario::from_file(&scenario)?;
             let s = build_solver(&sc.solver, None)?;
@@ -206,9 +223,11 @@ fn plan_cmd(
     out: &std::path::Path,
     timings: bool,
     screening: bool,
+    working_set: bool,
 ) -> Result<()> {
     let mut sc = Scenario::from_file(path)?;
     sc.settings.screening |= screening;
+    sc.settings.working_set |= working_set;
     let s = build_solver(&sc.solver, solver)?;
     if !s.available().is_available() {
         anyhow::bail!("solver `{}`: {}", s.name(), s.available());

@@ -51,6 +51,7 @@ pub(super) struct RawSettings {
     pub(super) limit_margin_deg: f64,
     pub(super) sample_margin: f64,
     pub(super) screening: bool,
+    pub(super) working_set: bool,
     pub(super) costs_final: Vec<String>,
     pub(super) costs_bounce: Vec<String>,
 }
@@ -70,6 +71,7 @@ impl Default for RawSettings {
             limit_margin_deg: d.limit_margin.to_degrees(),
             sample_margin: d.sample_margin,
             screening: d.screening,
+            working_set: d.working_set,
             costs_final: vec!["joint_displacement".into()],
             costs_bounce: vec!["joint_displacement".into()],
         }
