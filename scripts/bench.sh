@@ -14,9 +14,11 @@ cargo build --release -q -p tasks --bin bimanual --example pb_scaling
 BIN=target/release/bimanual
 SCEN=scenarios/toy-vehicle.toml
 sed 's/^sample_margin = .*/&\nscreening = true/' "$SCEN" > "$TMP/screen.toml"
+sed 's/^sample_margin = .*/&\nworking_set = true/' "$SCEN" > "$TMP/ws.toml"
 for r in $(seq 1 "$REPS"); do
   "$BIN" plan "$SCEN" --out "$TMP/off$r" > /dev/null 2>&1
   "$BIN" plan "$TMP/screen.toml" --out "$TMP/on$r" > /dev/null 2>&1
+  "$BIN" plan "$TMP/ws.toml" --out "$TMP/ws$r" > /dev/null 2>&1
 done
 cargo bench -q -p autodiff --bench block -- --warm-up-time 1 --measurement-time 3 2>/dev/null \
   | grep -E "^dh_chain|time:" > "$TMP/block.txt" || true
@@ -30,6 +32,7 @@ for o in $(echo "$OBS" | tr , ' '); do
 done
 target/release/examples/pb_scaling "$SCEN" --n-t "$NT_OFF" --obstacles 0 --reps 1 > "$TMP/scale_off.md" 2>&1 || true
 target/release/examples/pb_scaling "$SCEN" --screening --n-t "$NT_ON" --obstacles 0 --reps 1 > "$TMP/scale_on.md" 2>&1 || true
+target/release/examples/pb_scaling "$SCEN" --working-set --n-t "$NT_ON" --obstacles "$OBS" --reps 1 > "$TMP/scale_ws.md" 2>&1 || true
 python3 - "$TMP" "$REPS" > "$OUT" <<'PY'
 import json, sys, statistics, subprocess, os, glob
 tmp, reps = sys.argv[1], int(sys.argv[2])
@@ -66,9 +69,24 @@ for name, qs in off.items():
         name, qs[0]["n"], qs[0]["m"], qs[0]["objective"], qs[0]["iterations"], f(qs, "time_s"), f(qs, "time_eval_s"),
         qs2[0]["objective"] if qs2 else float("nan"), qs2[0]["iterations"] if qs2 else "-", f(qs2, "time_s"), f(qs2, "time_eval_s")))
 print("\nWhole plan (sum of the solves): %.2f s without screening, %.2f s with (medians).\n" % (med(tot_off), med(tot_on)))
+ws = load("ws")
+print(f"## The same with working sets (`working_set = true`, median of {reps} plans)\n")
+print("| problem | M | rows of the last working set | solves | objective | relative change | iter | time_s | eval_s |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+tot_ws = [0.0] * reps
+for name, qs in ws.items():
+    for i, q in enumerate(qs): tot_ws[i] += q["time_s"]
+    ref = off[name][0]["objective"] if name in off else float("nan")
+    q = qs[0]; w = q.get("working_set") or {}
+    rel = abs(q["objective"] - ref) / max(abs(ref), 1e-12)
+    print("| %s | %d | %s | %s | %.8f | %.1e | %s | %.3f | %.3f |" % (name, q["m"], w.get("rows", "-"), w.get("rounds", "-"),
+        q["objective"], rel, q["iterations"], med([x["time_s"] for x in qs]), med([x["time_eval_s"] for x in qs])))
+print("\nWhole plan with working sets: %.2f s (median).\n" % med(tot_ws))
 print("## Scaling of P1b (one solve each; extra obstacles at N_T = 20, out of reach)\n")
 print(open(os.path.join(tmp, "scale_off.md")).read())
 print(open(os.path.join(tmp, "scale_on.md")).read())
+print("With working sets (N_T rows first, then extra obstacles at N_T = 20):\n")
+print(open(os.path.join(tmp, "scale_ws.md")).read())
 print("Extra obstacles at N_T = 20 (the first row of each pair is the scene's own):\n")
 print("| N_T | extra obstacles | screening | M (full) | iterations | time_s | in evaluations |")
 print("|---:|---:|:---:|---:|---:|---:|---:|")

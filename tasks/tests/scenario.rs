@@ -161,3 +161,18 @@ fn a_solver_failure_is_an_error() {
         "{e}"
     );
 }
+
+#[test]
+fn the_speed_settings_are_read_and_off_by_default() {
+    let sc = parse(&one_reach(600.0, 300.0, "")).unwrap();
+    assert!(!sc.settings.working_set && !sc.settings.screening);
+    let on = "[settings]\nworking_set = true\nscreening = true\n";
+    let sc = parse(&one_reach(600.0, 300.0, on)).unwrap();
+    assert!(sc.settings.working_set && sc.settings.screening);
+    let bad = "[settings]\nworking_set = \"yes\"\n";
+    let e = parse(&one_reach(600.0, 300.0, bad))
+        .unwrap_err()
+        .to_string();
+    // The message points at the value: line 4 of the text is `working_set = "yes"`.
+    assert!(e.contains("test.toml:4:15") && e.contains("boolean"), "{e}");
+}
