@@ -104,6 +104,49 @@ impl Clarabel {
     }
 }
 
+/// Checks that a quadratic objective is convex: its (constant) Hessian, taken at the start,
+/// must be positive semidefinite. The test is a Cholesky factorisation of `P + delta I` with
+/// `delta = 1e-10 max(1, max |P_jj|)`; the message names the variable at which it breaks down.
+/// Dense, so `O(n^3)`: fine for the problems Clarabel is given here (a few hundred variables).
+fn convex_objective(p: &Problem) -> Result<(), String> {
+    let n = p.n();
+    let (hr, hc) = p.hessian_structure();
+    let mut hv = vec![0.0; hr.len()];
+    p.hessian_values(p.start(), 1.0, &vec![0.0; p.m()], &mut hv)
+        .map_err(|e| format!("the objective's Hessian cannot be evaluated at the start: {e}"))?;
+    let mut a = vec![0.0; n * n];
+    for ((&r, &c), &v) in hr.iter().zip(hc).zip(&hv) {
+        a[r * n + c] += v;
+        if r != c {
+            a[c * n + r] += v;
+        }
+    }
+    let scale = (0..n).map(|j| a[j * n + j].abs()).fold(1.0f64, f64::max);
+    let delta = 1e-10 * scale;
+    for j in 0..n {
+        a[j * n + j] += delta;
+    }
+    // Cholesky, lower triangle in place.
+    for j in 0..n {
+        let d = a[j * n + j] - (0..j).map(|k| a[j * n + k] * a[j * n + k]).sum::<f64>();
+        if d.is_nan() || d <= 0.0 {
+            return Err(format!(
+                "the objective is not convex: its Hessian is not positive semidefinite \
+                 (the Cholesky factorisation breaks down at {} with pivot {d:.3e}); Clarabel \
+                 takes convex quadratic objectives",
+                p.var_label(j)
+            ));
+        }
+        let l = d.sqrt();
+        a[j * n + j] = l;
+        for i in j + 1..n {
+            let s = a[i * n + j] - (0..j).map(|k| a[i * n + k] * a[j * n + k]).sum::<f64>();
+            a[i * n + j] = s / l;
+        }
+    }
+    Ok(())
+}
+
 impl Solver for Clarabel {
     fn feasibility_tol(&self) -> f64 {
         self.settings.feasibility_tol
@@ -135,6 +178,11 @@ impl Solver for Clarabel {
                 "family `{}` is {} (Clarabel takes only linear constraints)",
                 fam.name, fam.class
             ));
+        }
+        if p.objective_class() == Class::Quadratic {
+            if let Err(why) = convex_objective(p) {
+                return refuse(why);
+            }
         }
         Ok(())
     }

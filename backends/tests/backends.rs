@@ -8,6 +8,7 @@ use backends::{
     compare, Hessian, Ipopt, IpoptSettings, NoObserver, Recorder, Solver, SolverError, Start,
     Status,
 };
+use nlp_core::{Block, Class, IndexSet, Model, Scalar};
 use support::{faulty, hs071, qp, solver, Fault, HS071_F, QP_F, QP_X};
 
 fn solve(s: &dyn Solver, p: &nlp_core::Problem) -> backends::SolveResult {
@@ -352,4 +353,59 @@ fn compare_prints_every_solver() {
     }
     eprintln!("{text}");
     let _ = Hessian::Exact;
+}
+
+/// `x0^2 + s (x0 x1) + x1` over a box, declared quadratic, with a linear row.
+struct Saddle(f64);
+impl Block for Saddle {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] * x[0] + x[0] * x[1] * self.0 + x[1];
+    }
+}
+struct Sum;
+impl Block for Sum {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = x[0] + x[1];
+    }
+}
+
+fn saddle(s: f64) -> nlp_core::Problem {
+    let mut m = Model::new("saddle");
+    let x = m.variables("x", 2).bounds(-1.0, 1.0).add().expect("x");
+    m.objective("f", Saddle(s))
+        .reads(&[x.all()])
+        .class(Class::Quadratic)
+        .add()
+        .expect("f");
+    m.constraints("sum", IndexSet::scalar(), Sum)
+        .reads(&[x.all()])
+        .class(Class::Linear)
+        .upper(1.0)
+        .add()
+        .expect("sum");
+    m.compile().expect("compile")
+}
+
+#[test]
+fn clarabel_refuses_a_nonconvex_quadratic_and_takes_a_singular_convex_one() {
+    let Some(s) = solver("clarabel") else { return };
+    // Hessian [[2, 3], [3, 0]]: indefinite.
+    let why = s.supports(&saddle(3.0)).expect_err("nonconvex");
+    let text = why.to_string();
+    assert!(
+        text.contains("not convex") && text.contains("x[1]"),
+        "{text}"
+    );
+    let p = saddle(3.0);
+    assert!(matches!(
+        s.solve(&p, &Start::of(&p), &mut NoObserver),
+        Err(SolverError::Unsupported(_))
+    ));
+    // Hessian [[2, 0], [0, 0]]: positive semidefinite and singular; min x0^2 + x1 is at
+    // (0, -1), f = -1.
+    let p = saddle(0.0);
+    s.supports(&p).expect("convex");
+    let r = solve(&*s, &p);
+    assert_eq!(r.status, Status::Optimal, "{}", r.native_status);
+    assert!((r.objective() + 1.0).abs() < 1e-6, "{}", r.objective());
 }

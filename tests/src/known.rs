@@ -57,16 +57,6 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
                  (3, 0, 4, 0) with f = -13 instead of (0, 3, 0, 4) with f = -15",
     },
     KnownFailure {
-        problem: "hs044",
-        solver: "clarabel",
-        status: "numerical-trouble",
-        f: -2.783728712012,
-        violation: 8.0e-2,
-        reason: "Clarabel needs a convex objective, but `supports` accepts this indefinite QP \
-                 (it checks only the declared classes); the solve stops after one iteration \
-                 with InsufficientProgress",
-    },
-    KnownFailure {
         problem: "hs061",
         solver: "slsqp",
         status: "numerical-trouble",

@@ -112,7 +112,30 @@ pub fn declared_classes(name: &str) {
     }
 }
 
-/// Whether Clarabel should take `p`: objective at most quadratic, every family linear.
+/// Whether the objective's Hessian at the start has a negative 1x1 or 2x2 principal minor
+/// (`P_jj < 0` or `P_ii P_jj < P_ij^2`): a proof that it is not positive semidefinite,
+/// independent of Clarabel's own Cholesky test.
+pub fn negative_principal_minor(p: &Problem) -> bool {
+    let n = p.n();
+    let (hr, hc) = p.hessian_structure();
+    let mut hv = vec![0.0; hr.len()];
+    p.hessian_values(p.start(), 1.0, &vec![0.0; p.m()], &mut hv)
+        .expect("Hessian at the start");
+    let mut a = vec![0.0; n * n];
+    for ((&r, &c), &v) in hr.iter().zip(hc).zip(&hv) {
+        a[r * n + c] += v;
+        if r != c {
+            a[c * n + r] += v;
+        }
+    }
+    (0..n).any(|i| {
+        a[i * n + i] < 0.0
+            || (0..i).any(|j| a[i * n + i] * a[j * n + j] < a[i * n + j] * a[i * n + j] - 1e-12)
+    })
+}
+
+/// Whether Clarabel should take `p` by the declared classes: objective at most quadratic,
+/// every family linear (a nonconvex quadratic objective is refused all the same).
 pub fn clarabel_should_take(p: &Problem) -> bool {
     p.objective_class() <= Class::Quadratic && p.families().iter().all(|f| f.class == Class::Linear)
 }
@@ -142,12 +165,21 @@ pub fn solve_on(name: &str, solver_name: &str) {
                 solver_name, "clarabel",
                 "{name}: {solver_name} refuses the problem: {u}"
             );
+            // By class it may take the problem: then only a nonconvex objective is a reason.
+            let nonconvex = u.to_string().contains("not convex");
+            if nonconvex {
+                assert!(
+                    negative_principal_minor(&p),
+                    "{name}: Clarabel calls the objective nonconvex, but every 1x1 and 2x2 \
+                     principal minor of its Hessian is nonnegative: {u}"
+                );
+            }
             assert!(
-                !clarabel_should_take(&p),
+                !clarabel_should_take(&p) || nonconvex,
                 "{name}: Clarabel refuses a problem with a quadratic objective and linear \
                  families: {u}"
             );
-            let named = if p.objective_class() > Class::Quadratic {
+            let named = if p.objective_class() > Class::Quadratic || nonconvex {
                 "objective".to_string()
             } else {
                 let fam = p.families().iter().find(|f| f.class != Class::Linear);
