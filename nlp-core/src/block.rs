@@ -19,26 +19,54 @@ use std::any::Any;
 pub trait Block: Send + Sync + 'static {
     /// Evaluates the block.
     fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]);
+
+    /// Evaluates only the rows `wanted` of the block (positions in `out`, increasing); the
+    /// other entries of `out` may be left as they are (zero). A restricted problem
+    /// ([`crate::Problem::restrict`]) calls it for a block of which it carries only some rows.
+    /// The default evaluates every row; a block whose rows are costly one by one (a
+    /// sphere-obstacle pair each) implements it so that a working set pays only for its rows.
+    fn eval_rows<S: Scalar>(&self, index: &[usize], x: &[S], wanted: &[usize], out: &mut [S]) {
+        let _ = wanted;
+        self.eval(index, x, out)
+    }
 }
 
-/// A block bound to its index tuple, as `autodiff` wants it.
+/// A block bound to its index tuple (and the rows wanted of it), as `autodiff` wants it.
 struct At<'a, B> {
     block: &'a B,
     index: &'a [usize],
+    wanted: Option<&'a [usize]>,
 }
 
 impl<B: Block> BlockFn for At<'_, B> {
     #[inline]
     fn eval<S: Scalar>(&self, x: &[S], out: &mut [S]) {
-        self.block.eval(self.index, x, out)
+        match self.wanted {
+            Some(w) => self.block.eval_rows(self.index, x, w, out),
+            None => self.block.eval(self.index, x, out),
+        }
     }
 }
 
 /// Object-safe face of a [`Block`], so that a model can hold blocks of different types.
 pub(crate) trait ErasedBlock: Send + Sync {
-    fn values(&self, index: &[usize], x: &[f64], out: &mut [f64]);
-    fn jacobian(&self, index: &[usize], x: &[f64], vals: &mut [f64], jac: &mut [f64]);
-    fn hessian(&self, index: &[usize], x: &[f64], w: &[f64], h: &mut [f64]);
+    fn values(&self, index: &[usize], wanted: Option<&[usize]>, x: &[f64], out: &mut [f64]);
+    fn jacobian(
+        &self,
+        index: &[usize],
+        wanted: Option<&[usize]>,
+        x: &[f64],
+        vals: &mut [f64],
+        jac: &mut [f64],
+    );
+    fn hessian(
+        &self,
+        index: &[usize],
+        wanted: Option<&[usize]>,
+        x: &[f64],
+        w: &[f64],
+        h: &mut [f64],
+    );
     fn check(
         &self,
         index: &[usize],
@@ -53,14 +81,43 @@ pub(crate) trait ErasedBlock: Send + Sync {
 }
 
 impl<B: Block> ErasedBlock for B {
-    fn values(&self, index: &[usize], x: &[f64], out: &mut [f64]) {
-        autodiff::values(&At { block: self, index }, x, out)
+    fn values(&self, index: &[usize], wanted: Option<&[usize]>, x: &[f64], out: &mut [f64]) {
+        let at = At {
+            block: self,
+            index,
+            wanted,
+        };
+        autodiff::values(&at, x, out)
     }
-    fn jacobian(&self, index: &[usize], x: &[f64], vals: &mut [f64], jac: &mut [f64]) {
-        autodiff::jacobian(&At { block: self, index }, x, vals, jac)
+    fn jacobian(
+        &self,
+        index: &[usize],
+        wanted: Option<&[usize]>,
+        x: &[f64],
+        vals: &mut [f64],
+        jac: &mut [f64],
+    ) {
+        let at = At {
+            block: self,
+            index,
+            wanted,
+        };
+        autodiff::jacobian(&at, x, vals, jac)
     }
-    fn hessian(&self, index: &[usize], x: &[f64], w: &[f64], h: &mut [f64]) {
-        autodiff::hessian_weighted_ff(&At { block: self, index }, x, w, h)
+    fn hessian(
+        &self,
+        index: &[usize],
+        wanted: Option<&[usize]>,
+        x: &[f64],
+        w: &[f64],
+        h: &mut [f64],
+    ) {
+        let at = At {
+            block: self,
+            index,
+            wanted,
+        };
+        autodiff::hessian_weighted_ff(&at, x, w, h)
     }
     fn check(
         &self,
@@ -70,7 +127,12 @@ impl<B: Block> ErasedBlock for B {
         w: &[f64],
         opts: &CheckOptions,
     ) -> DerivativeCheck {
-        autodiff::check_block(&At { block: self, index }, r, x, w, opts)
+        let at = At {
+            block: self,
+            index,
+            wanted: None,
+        };
+        autodiff::check_block(&at, r, x, w, opts)
     }
     fn as_any(&self) -> &dyn Any {
         self

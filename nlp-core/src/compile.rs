@@ -2,22 +2,23 @@
 //! Jacobian and of the Hessian from which variables each block reads.
 
 use crate::model::{Class, Entry, Model, Reads};
-use crate::problem::{group_label, jacobian_pattern, BlockPlan, Compiled, FamilyInfo, Problem};
+use crate::problem::{
+    group_label, layout_jacobian, BlockPlan, Compiled, FamilyInfo, Problem, RowLabels,
+};
 use crate::stats::Counters;
 use crate::ModelError;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 fn plan_entry(
     label_of: &dyn Fn(usize) -> String,
     entry: &Entry,
     full_to_free: &[Option<usize>],
-    row_off: usize,
-    jac_next: &mut usize,
+    member_offs: &[usize],
     hess: &mut HashMap<(usize, usize), usize>,
     hess_pairs: &mut Vec<(usize, usize)>,
 ) -> Result<Vec<BlockPlan>, ModelError> {
     let nb = entry.blocks.len();
-    let rpb = entry.rows.len();
     let mut plans = Vec::with_capacity(nb);
     let mut seen = vec![usize::MAX; full_to_free.len()];
     for b in 0..nb {
@@ -59,9 +60,14 @@ fn plan_entry(
             .enumerate()
             .filter_map(|(p, &v)| full_to_free[v].map(|f| (p, f)))
             .collect();
-        let jac_off = *jac_next;
-        if row_off != usize::MAX {
-            *jac_next += rpb * free.len();
+        // The block's output rows: each member's, one after the other; member `j`'s rows of
+        // block `b` are rows `off_j + b r_j ..` of the problem.
+        let mut emit = Vec::new();
+        let mut local = 0;
+        for (m, &off) in entry.members.iter().zip(member_offs) {
+            let r = m.rows.len();
+            emit.extend((0..r).map(|k| (local + k, off + b * r + k)));
+            local += r;
         }
         let mut hess_map = Vec::new();
         if entry.class != Class::Linear {
@@ -80,16 +86,12 @@ fn plan_entry(
         }
         plans.push(BlockPlan {
             block: b,
-            row_off: if row_off == usize::MAX {
-                0
-            } else {
-                row_off + b * rpb
-            },
-            rows: None,
+            emit,
+            wanted: None,
             index,
             inputs,
             free,
-            jac_off,
+            jac_at: Vec::new(),
             hess_map,
         });
     }
@@ -135,58 +137,61 @@ impl Model {
         let label_of = |v: usize| group_label(&groups, v);
         let mut hess = HashMap::new();
         let mut hess_pairs = Vec::new();
-        let mut jac_next = 0;
         let mut cterms = Vec::new();
         for t in terms {
-            let mut dummy = 0;
             let plans = plan_entry(
                 &label_of,
                 &t,
                 &full_to_free,
-                usize::MAX,
-                &mut dummy,
+                &[],
                 &mut hess,
                 &mut hess_pairs,
             )?;
             cterms.push(Compiled {
                 entry: t,
-                row_off: 0,
                 rows_per_block: 1,
                 plans,
             });
         }
         let mut cfams = Vec::new();
         let (mut g_lower, mut g_upper, mut info) = (Vec::new(), Vec::new(), Vec::new());
+        let mut labels = Vec::new();
         for f in families {
-            let row_off = g_lower.len();
+            let mut offs = Vec::new();
+            for m in &f.members {
+                let row_off = g_lower.len();
+                offs.push(row_off);
+                g_lower.extend_from_slice(&m.lower);
+                g_upper.extend_from_slice(&m.upper);
+                info.push(FamilyInfo {
+                    name: m.name.clone(),
+                    class: f.class,
+                    rows: row_off..g_lower.len(),
+                    blocks: f.blocks.len(),
+                    rows_per_block: m.rows.len(),
+                    equality_rows: m.lower.iter().zip(&m.upper).filter(|(a, b)| a == b).count(),
+                });
+                labels.push(RowLabels {
+                    name: m.name.clone(),
+                    rows: row_off..g_lower.len(),
+                    index: m.index.clone(),
+                });
+            }
             let plans = plan_entry(
                 &label_of,
                 &f,
                 &full_to_free,
-                row_off,
-                &mut jac_next,
+                &offs,
                 &mut hess,
                 &mut hess_pairs,
             )?;
-            g_lower.extend_from_slice(&f.lower);
-            g_upper.extend_from_slice(&f.upper);
-            info.push(FamilyInfo {
-                name: f.name.clone(),
-                class: f.class,
-                rows: row_off..g_lower.len(),
-                blocks: f.blocks.len(),
-                rows_per_block: f.rows.len(),
-                equality_rows: f.lower.iter().zip(&f.upper).filter(|(a, b)| a == b).count(),
-            });
             cfams.push(Compiled {
-                rows_per_block: f.rows.len(),
+                rows_per_block: f.rows_per_block(),
                 entry: f,
-                row_off,
                 plans,
             });
         }
-        let (jac_rows, jac_cols) = jacobian_pattern(&cfams);
-        debug_assert_eq!(jac_rows.len(), jac_next);
+        let (jac_rows, jac_cols) = layout_jacobian(&mut cfams, g_lower.len());
         let (hess_rows, hess_cols) = hess_pairs.into_iter().unzip();
         Ok(Problem {
             name,
@@ -207,6 +212,7 @@ impl Model {
             info,
             counters: Counters::default(),
             row_origin: None,
+            labels: Arc::new(labels),
         })
     }
 }

@@ -67,7 +67,11 @@ impl Problem {
         guarded(
             &c.entry.name,
             || c.block_label(b),
-            || c.entry.block.values(&p.index, local, out),
+            || {
+                c.entry
+                    .block
+                    .values(&p.index, p.wanted.as_deref(), local, out)
+            },
         )?;
         if out.iter().any(|v| !v.is_finite()) {
             return Err(non_finite(c, b, "value", local));
@@ -122,7 +126,11 @@ impl Problem {
                 guarded(
                     &t.entry.name,
                     || t.block_label(b),
-                    || t.entry.block.jacobian(&p.index, &local, &mut val, &mut jac),
+                    || {
+                        t.entry
+                            .block
+                            .jacobian(&p.index, None, &local, &mut val, &mut jac)
+                    },
                 )?;
                 for &(pos, f) in &p.free {
                     if !jac[pos].is_finite() {
@@ -149,19 +157,11 @@ impl Problem {
         let (mut local, mut out) = (Vec::new(), Vec::new());
         for c in &self.families {
             let r = c.rows_per_block;
+            out.resize(r, 0.0);
             for (b, p) in c.plans.iter().enumerate() {
-                match &p.rows {
-                    None => {
-                        let rows = &mut g[p.row_off..p.row_off + r];
-                        Self::block_values(c, b, &full, &mut local, rows)?;
-                    }
-                    Some(rows) => {
-                        out.resize(r, 0.0);
-                        Self::block_values(c, b, &full, &mut local, &mut out)?;
-                        for (j, &l) in rows.iter().enumerate() {
-                            g[p.row_off + j] = out[l];
-                        }
-                    }
+                Self::block_values(c, b, &full, &mut local, &mut out)?;
+                for &(l, row) in &p.emit {
+                    g[row] = out[l];
                 }
             }
         }
@@ -212,25 +212,28 @@ impl Problem {
                 guarded(
                     &c.entry.name,
                     || c.block_label(b),
-                    || c.entry.block.jacobian(&p.index, &local, &mut out, &mut jac),
+                    || {
+                        let wanted = p.wanted.as_deref();
+                        c.entry
+                            .block
+                            .jacobian(&p.index, wanted, &local, &mut out, &mut jac)
+                    },
                 )?;
-                let nf = p.free.len();
-                for j in 0..c.emitted(p) {
-                    let row = Compiled::block_row(p, j);
+                for (j, &(row, _)) in p.emit.iter().enumerate() {
                     for (q, &(pos, _)) in p.free.iter().enumerate() {
                         let v = jac[row * k + pos];
                         if !v.is_finite() {
                             return Err(non_finite(c, b, "Jacobian", &local));
                         }
-                        vals[p.jac_off + j * nf + q] = v;
+                        vals[p.jac_at[j] + q] = v;
                     }
                 }
                 if let Some(g) = g.as_deref_mut() {
                     if out.iter().any(|v| !v.is_finite()) {
                         return Err(non_finite(c, b, "value", &local));
                     }
-                    for j in 0..c.emitted(p) {
-                        g[p.row_off + j] = out[Compiled::block_row(p, j)];
+                    for &(l, row) in &p.emit {
+                        g[row] = out[l];
                     }
                 }
             }
@@ -280,17 +283,12 @@ impl Problem {
                 let w: &[f64] = if is_term {
                     &one
                 } else {
-                    match &p.rows {
-                        None => &lambda[p.row_off..p.row_off + r],
-                        Some(rows) => {
-                            spread.clear();
-                            spread.resize(r, 0.0);
-                            for (j, &l) in rows.iter().enumerate() {
-                                spread[l] = lambda[p.row_off + j];
-                            }
-                            &spread
-                        }
+                    spread.clear();
+                    spread.resize(r, 0.0);
+                    for &(l, row) in &p.emit {
+                        spread[l] = lambda[row];
                     }
+                    &spread
                 };
                 if w.iter().all(|&v| v == 0.0) || p.free.is_empty() {
                     continue;
@@ -303,7 +301,11 @@ impl Problem {
                 guarded(
                     &c.entry.name,
                     || c.block_label(b),
-                    || c.entry.block.hessian(&p.index, &local, w, &mut h),
+                    || {
+                        c.entry
+                            .block
+                            .hessian(&p.index, p.wanted.as_deref(), &local, w, &mut h)
+                    },
                 )?;
                 let mut id = 0;
                 for a in 0..p.free.len() {

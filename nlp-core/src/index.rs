@@ -165,6 +165,16 @@ impl IndexSet {
         }
         s
     }
+    /// This set times every dimension of `other` (a name used in both is an error).
+    pub fn product(mut self, other: &IndexSet) -> Self {
+        if let Some(e) = &other.error {
+            self.error.get_or_insert(e.clone());
+        }
+        for d in &other.dims {
+            self.push(d.clone());
+        }
+        self
+    }
     /// Splits after the first `k` dimensions.
     pub(crate) fn split(&self, k: usize) -> (IndexSet, IndexSet) {
         let (a, b) = self.dims.split_at(k.min(self.dims.len()));

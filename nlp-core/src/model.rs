@@ -44,17 +44,33 @@ pub(crate) enum Reads {
 pub(crate) struct Entry {
     pub name: String,
     pub class: Class,
-    /// The full index set (for labels).
-    pub index: IndexSet,
-    /// Leading dimensions: one block per tuple.
+    /// One block per tuple (for a term, the tuples it sums over).
     pub blocks: IndexSet,
-    /// Trailing dimensions: the rows of one block.
-    pub rows: IndexSet,
     pub reads: Reads,
-    /// Per row, for families; empty for terms.
+    /// The families whose rows a block writes, in order (one for a plain family, several for a
+    /// group; none for a term).
+    pub members: Vec<Member>,
+    pub block: Arc<dyn ErasedBlock>,
+}
+
+/// One family of an entry: its rows in every block.
+#[derive(Clone)]
+pub(crate) struct Member {
+    pub name: String,
+    /// The full index set, blocks x rows (for labels).
+    pub index: IndexSet,
+    /// The rows of one block.
+    pub rows: IndexSet,
+    /// Bounds per row of `index`.
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
-    pub block: Arc<dyn ErasedBlock>,
+}
+
+impl Entry {
+    /// Rows one block writes: the members' rows, concatenated.
+    pub fn rows_per_block(&self) -> usize {
+        self.members.iter().map(|m| m.rows.len()).sum()
+    }
 }
 
 /// A nonlinear program being declared. [`Model::compile`] turns it into a [`crate::Problem`].
@@ -146,12 +162,35 @@ impl Model {
         }
     }
 
+    /// Starts declaring a group of families computed by one block per tuple of `blocks` (see
+    /// [`GroupBuilder`]).
+    pub fn constraint_group<B: Block>(
+        &mut self,
+        name: &str,
+        blocks: IndexSet,
+        block: B,
+    ) -> GroupBuilder<'_> {
+        GroupBuilder {
+            model: self,
+            name: name.to_string(),
+            blocks,
+            reads: None,
+            class: Class::Nonlinear,
+            members: Vec::new(),
+            block: Arc::new(block),
+        }
+    }
+
     fn name_taken(&self, name: &str) -> Option<&'static str> {
         if self.groups.iter().any(|g| g.name == name) {
             Some("variable group")
         } else if self.terms.iter().any(|t| t.name == name) {
             Some("objective term")
-        } else if self.families.iter().any(|t| t.name == name) {
+        } else if self
+            .families
+            .iter()
+            .any(|t| t.name == name || t.members.iter().any(|m| m.name == name))
+        {
             Some("constraint family")
         } else {
             None
@@ -354,12 +393,9 @@ impl TermBuilder<'_> {
         self.model.terms.push(Entry {
             name: self.name,
             class: self.class,
-            blocks: self.index.clone(),
-            rows: IndexSet::scalar(),
-            index: self.index,
+            blocks: self.index,
             reads,
-            lower: Vec::new(),
-            upper: Vec::new(),
+            members: Vec::new(),
             block: self.block,
         });
         Ok(())
@@ -448,41 +484,138 @@ impl FamilyBuilder<'_> {
         if let Reads::Same(s) = &reads {
             check_sels(self.model, &self.name, s)?;
         }
-        let m = self.index.len();
-        let (mut lower, mut upper) = (Vec::with_capacity(m), Vec::with_capacity(m));
-        for r in 0..m {
-            let (lo, hi) = match &self.bounds {
-                RowBounds::Uniform(lo, hi) => (*lo, *hi),
-                RowBounds::PerRow(f) => f(&self.index.tuple(r)),
-            };
-            if lo.is_nan()
-                || hi.is_nan()
-                || lo > hi
-                || lo == f64::INFINITY
-                || hi == f64::NEG_INFINITY
-            {
-                return Err(ModelError::InvalidBounds {
-                    what: format!(
-                        "row {}",
-                        crate::index::labelled(&self.name, &self.index.label(r))
-                    ),
-                    lower: lo,
-                    upper: hi,
+        let (lower, upper) = row_bounds(&self.name, &self.index, &self.bounds)?;
+        let (blocks, rows) = self.index.split(self.block_dims);
+        self.model.families.push(Entry {
+            name: self.name.clone(),
+            class: self.class,
+            blocks,
+            reads,
+            members: vec![Member {
+                name: self.name,
+                index: self.index,
+                rows,
+                lower,
+                upper,
+            }],
+            block: self.block,
+        });
+        Ok(())
+    }
+}
+
+/// The bounds of every row of `index`, checked.
+fn row_bounds(
+    name: &str,
+    index: &IndexSet,
+    bounds: &RowBounds,
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let m = index.len();
+    let (mut lower, mut upper) = (Vec::with_capacity(m), Vec::with_capacity(m));
+    for r in 0..m {
+        let (lo, hi) = match bounds {
+            RowBounds::Uniform(lo, hi) => (*lo, *hi),
+            RowBounds::PerRow(f) => f(&index.tuple(r)),
+        };
+        if lo.is_nan() || hi.is_nan() || lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+            return Err(ModelError::InvalidBounds {
+                what: format!("row {}", crate::index::labelled(name, &index.label(r))),
+                lower: lo,
+                upper: hi,
+            });
+        }
+        lower.push(lo);
+        upper.push(hi);
+    }
+    Ok((lower, upper))
+}
+
+/// Declares a group of constraint families computed by one block per tuple of the group's
+/// index set: the block writes the rows of its members one after the other (the first
+/// member's rows, then the second's...), so that work they share (the arm's kinematics at one
+/// time step) is done once. Each member is a family of its own in every report. Finish with
+/// [`GroupBuilder::add`].
+pub struct GroupBuilder<'m> {
+    model: &'m mut Model,
+    name: String,
+    blocks: IndexSet,
+    reads: Option<Reads>,
+    class: Class,
+    members: Vec<(String, IndexSet, RowBounds)>,
+    block: Arc<dyn ErasedBlock>,
+}
+
+impl GroupBuilder<'_> {
+    /// A member family `name` with rows `rows` in every block and the same bounds for all.
+    pub fn member(mut self, name: &str, rows: IndexSet, lower: f64, upper: f64) -> Self {
+        self.members
+            .push((name.to_string(), rows, RowBounds::Uniform(lower, upper)));
+        self
+    }
+    /// A member family whose bounds come from each row's full index tuple (the group's index
+    /// values, then the member's).
+    pub fn member_with(
+        mut self,
+        name: &str,
+        rows: IndexSet,
+        f: impl Fn(&[usize]) -> (f64, f64) + 'static,
+    ) -> Self {
+        self.members
+            .push((name.to_string(), rows, RowBounds::PerRow(Box::new(f))));
+        self
+    }
+    /// Every block reads these variables, in this order.
+    pub fn reads(mut self, sels: &[Sel]) -> Self {
+        self.reads = Some(Reads::Same(sels.to_vec()));
+        self
+    }
+    /// The variables read by a block, from the values of its index tuple.
+    pub fn reads_with(mut self, f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static) -> Self {
+        self.reads = Some(Reads::PerBlock(Arc::new(f)));
+        self
+    }
+    /// The class of every member (nonlinear unless told).
+    pub fn class(mut self, class: Class) -> Self {
+        self.class = class;
+        self
+    }
+
+    /// Validates and adds the group and its members.
+    pub fn add(self) -> Result<(), ModelError> {
+        self.model.claim("constraint group", &self.name)?;
+        self.blocks.validate()?;
+        let reads = self.reads.unwrap_or(Reads::Same(Vec::new()));
+        if let Reads::Same(s) = &reads {
+            check_sels(self.model, &self.name, s)?;
+        }
+        let mut members: Vec<Member> = Vec::new();
+        for (name, rows, bounds) in self.members {
+            if name != self.name {
+                self.model.claim("constraint family", &name)?;
+            }
+            if members.iter().any(|m| m.name == name) {
+                return Err(ModelError::DuplicateName {
+                    kind: "constraint family",
+                    name,
                 });
             }
-            lower.push(lo);
-            upper.push(hi);
+            rows.validate()?;
+            let index = self.blocks.clone().product(&rows);
+            let (lower, upper) = row_bounds(&name, &index, &bounds)?;
+            members.push(Member {
+                name,
+                index,
+                rows,
+                lower,
+                upper,
+            });
         }
-        let (blocks, rows) = self.index.split(self.block_dims);
         self.model.families.push(Entry {
             name: self.name,
             class: self.class,
-            index: self.index,
-            blocks,
-            rows,
+            blocks: self.blocks,
             reads,
-            lower,
-            upper,
+            members,
             block: self.block,
         });
         Ok(())

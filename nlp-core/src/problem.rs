@@ -34,18 +34,21 @@ pub(crate) struct BlockPlan {
     pub block: usize,
     /// Values of the block's index tuple.
     pub index: Vec<usize>,
-    /// The problem row of the block's first row it emits (families only).
-    pub row_off: usize,
-    /// The rows of the block (0..rows_per_block) the problem carries, in increasing order;
-    /// `None`: all of them. Only a restricted problem ([`Problem::restrict`]) leaves some out;
-    /// the block still computes all its rows.
-    pub rows: Option<Vec<usize>>,
+    /// The rows the block emits: (row of the block's output, problem row), in the order of
+    /// its Jacobian entries. All of its rows for a compiled family; only the kept ones in a
+    /// restricted problem ([`Problem::restrict`]), which still computes every row. Empty for
+    /// an objective term.
+    pub emit: Vec<(usize, usize)>,
+    /// The block rows of `emit`, increasing, when they are not all of the block's rows.
+    pub wanted: Option<Vec<usize>>,
     /// Full-vector indices of the variables the block reads, in its order.
     pub inputs: Vec<usize>,
     /// (position among the inputs, free index) of the inputs that are not fixed.
     pub free: Vec<(usize, usize)>,
-    /// Offset of the block's Jacobian entries (rows x free inputs, row-major).
-    pub jac_off: usize,
+    /// Position in the Jacobian's values of the first entry of each emitted row (its entries
+    /// are the free inputs, in order). Entries are sorted by row, so the values' order depends
+    /// only on the rows, not on how families share blocks.
+    pub jac_at: Vec<usize>,
     /// Hessian entry of each pair (a >= b) of free inputs, in the order a = 0.., b = 0..=a.
     pub hess_map: Vec<usize>,
 }
@@ -54,7 +57,6 @@ pub(crate) struct BlockPlan {
 #[derive(Clone)]
 pub(crate) struct Compiled {
     pub entry: Entry,
-    pub row_off: usize,
     pub rows_per_block: usize,
     pub plans: Vec<BlockPlan>,
 }
@@ -67,37 +69,39 @@ impl Compiled {
             &self.entry.blocks.label(self.plans[b].block),
         )
     }
-
-    /// Number of problem rows plan `p` emits.
-    pub fn emitted(&self, p: &BlockPlan) -> usize {
-        p.rows.as_ref().map_or(self.rows_per_block, |r| r.len())
-    }
-
-    /// The block row (0..rows_per_block) of the `j`-th row plan `p` emits.
-    #[inline]
-    pub fn block_row(p: &BlockPlan, j: usize) -> usize {
-        p.rows.as_ref().map_or(j, |r| r[j])
-    }
-
-    /// The position in the entry's index set of problem row `row` (a row of this family).
-    pub fn local_row(&self, row: usize) -> usize {
-        let at = self.plans.partition_point(|p| p.row_off <= row);
-        match at.checked_sub(1).map(|i| &self.plans[i]) {
-            Some(p) => p.block * self.rows_per_block + Self::block_row(p, row - p.row_off),
-            None => row.saturating_sub(self.row_off),
-        }
-    }
 }
 
-/// The Jacobian's structure: for every family, block and emitted row, one entry per free input.
-pub(crate) fn jacobian_pattern(families: &[Compiled]) -> (Vec<usize>, Vec<usize>) {
-    let (mut rows, mut cols) = (Vec::new(), Vec::new());
-    for c in families {
+/// The labels of one family's rows in the compiled problem: rows `rows` are the tuples of
+/// `index`, in order.
+#[derive(Clone, Debug)]
+pub(crate) struct RowLabels {
+    pub name: String,
+    pub rows: Range<usize>,
+    pub index: crate::IndexSet,
+}
+
+/// Lays out the Jacobian: entries sorted by row, each row's entries the free inputs of the
+/// block that emits it; sets every plan's [`BlockPlan::jac_at`] and returns (rows, columns).
+pub(crate) fn layout_jacobian(families: &mut [Compiled], m: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut start = vec![0; m + 1];
+    for c in families.iter() {
         for p in &c.plans {
-            for j in 0..c.emitted(p) {
-                for &(_, f) in &p.free {
-                    rows.push(p.row_off + j);
-                    cols.push(f);
+            for &(_, r) in &p.emit {
+                start[r + 1] = p.free.len();
+            }
+        }
+    }
+    for r in 0..m {
+        start[r + 1] += start[r];
+    }
+    let (mut rows, mut cols) = (vec![0; start[m]], vec![0; start[m]]);
+    for c in families.iter_mut() {
+        for p in &mut c.plans {
+            p.jac_at = p.emit.iter().map(|&(_, r)| start[r]).collect();
+            for &(_, r) in &p.emit {
+                for (q, &(_, f)) in p.free.iter().enumerate() {
+                    rows[start[r] + q] = r;
+                    cols[start[r] + q] = f;
                 }
             }
         }
@@ -128,6 +132,8 @@ pub struct Problem {
     pub(crate) counters: Counters,
     /// For a restricted problem, the row of the original problem each row is.
     pub(crate) row_origin: Option<Vec<usize>>,
+    /// The labels of the original problem's rows, by family.
+    pub(crate) labels: Arc<Vec<RowLabels>>,
 }
 
 /// The label `group[i]` of entry `full` of the full variable vector.
@@ -200,14 +206,17 @@ impl Problem {
     pub fn hessian_structure(&self) -> (&[usize], &[usize]) {
         (&self.hess_rows, &self.hess_cols)
     }
-    /// The label of row `row`, such as `table[i=3,k=7]`.
+    /// The label of row `row`, such as `table[i=3,k=7]` (of the original row, in a restricted
+    /// problem).
     pub fn row_label(&self, row: usize) -> String {
-        match self.info.iter().position(|f| f.rows.contains(&row)) {
-            Some(fi) => {
-                let f = &self.families[fi];
-                labelled(&f.entry.name, &f.entry.index.label(f.local_row(row)))
-            }
-            None => format!("row {row} (out of range)"),
+        if row >= self.m() {
+            return format!("row {row} (out of range)");
+        }
+        let o = self.origin_row(row);
+        let at = self.labels.partition_point(|l| l.rows.start <= o);
+        match at.checked_sub(1).map(|i| &self.labels[i]) {
+            Some(l) if l.rows.contains(&o) => labelled(&l.name, &l.index.label(o - l.rows.start)),
+            _ => format!("row {row} (out of range)"),
         }
     }
     /// The label of free variable `j`, such as `theta[3]`.
@@ -352,52 +361,62 @@ impl Problem {
                 m: self.m(),
             });
         }
-        let mut next = keep.iter().copied().peekable();
-        let (mut g_lower, mut g_upper, mut origin) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut families, mut info) = (Vec::new(), Vec::new());
-        let mut jac_off = 0;
+        let mut new_row = vec![usize::MAX; self.m()];
+        for (i, &r) in keep.iter().enumerate() {
+            new_row[r] = i;
+        }
+        let mut families = Vec::new();
         for c in &self.families {
-            let first = g_lower.len();
             let mut plans = Vec::new();
             for p in &c.plans {
-                let end = p.row_off + c.emitted(p);
-                let mut rows = Vec::new();
-                while let Some(r) = next.next_if(|&r| r < end) {
-                    rows.push(Compiled::block_row(p, r - p.row_off));
-                    origin.push(self.origin_row(r));
-                    g_lower.push(self.g_lower[r]);
-                    g_upper.push(self.g_upper[r]);
-                }
-                if rows.is_empty() {
+                let emit: Vec<(usize, usize)> = p
+                    .emit
+                    .iter()
+                    .filter(|&&(_, r)| new_row[r] != usize::MAX)
+                    .map(|&(l, r)| (l, new_row[r]))
+                    .collect();
+                if emit.is_empty() {
                     continue;
                 }
-                let n_rows = rows.len();
+                let n_rows = emit.len();
+                let wanted = (n_rows < c.rows_per_block).then(|| {
+                    let mut w: Vec<usize> = emit.iter().map(|&(l, _)| l).collect();
+                    w.sort_unstable();
+                    w
+                });
                 plans.push(BlockPlan {
-                    row_off: g_lower.len() - n_rows,
-                    jac_off,
-                    rows: (n_rows < c.rows_per_block).then_some(rows),
+                    emit,
+                    wanted,
+                    jac_at: Vec::new(),
                     ..p.clone()
                 });
-                jac_off += n_rows * p.free.len();
             }
-            let rows = first..g_lower.len();
-            info.push(FamilyInfo {
-                name: c.entry.name.clone(),
-                class: c.entry.class,
-                equality_rows: rows.clone().filter(|&r| g_lower[r] == g_upper[r]).count(),
-                rows,
-                blocks: plans.len(),
-                rows_per_block: c.rows_per_block,
-            });
             families.push(Compiled {
                 entry: c.entry.clone(),
-                row_off: first,
                 rows_per_block: c.rows_per_block,
                 plans,
             });
         }
-        let (jac_rows, jac_cols) = jacobian_pattern(&families);
-        Ok(Problem {
+        let g_lower: Vec<f64> = keep.iter().map(|&r| self.g_lower[r]).collect();
+        let g_upper: Vec<f64> = keep.iter().map(|&r| self.g_upper[r]).collect();
+        let info = self
+            .info
+            .iter()
+            .map(|f| {
+                let rows = keep.partition_point(|&r| r < f.rows.start)
+                    ..keep.partition_point(|&r| r < f.rows.end);
+                FamilyInfo {
+                    name: f.name.clone(),
+                    class: f.class,
+                    equality_rows: rows.clone().filter(|&r| g_lower[r] == g_upper[r]).count(),
+                    blocks: 0,
+                    rows,
+                    rows_per_block: f.rows_per_block,
+                }
+            })
+            .collect();
+        let (jac_rows, jac_cols) = layout_jacobian(&mut families, keep.len());
+        let mut p = Problem {
             name: self.name.clone(),
             groups: self.groups.clone(),
             terms: self.terms.clone(),
@@ -415,8 +434,38 @@ impl Problem {
             hess_cols: self.hess_cols.clone(),
             info,
             counters: Counters::default(),
-            row_origin: Some(origin),
-        })
+            row_origin: Some(keep.iter().map(|&r| self.origin_row(r)).collect()),
+            labels: self.labels.clone(),
+        };
+        p.count_blocks();
+        Ok(p)
+    }
+
+    /// Sets each family's number of blocks: the blocks that emit at least one of its rows.
+    pub(crate) fn count_blocks(&mut self) {
+        let mut counts = vec![0; self.info.len()];
+        for c in &self.families {
+            for p in &c.plans {
+                let mut last = usize::MAX;
+                for &(_, r) in &p.emit {
+                    let f = self.family_of_row(r);
+                    if f != last {
+                        counts[f] += 1;
+                        last = f;
+                    }
+                }
+            }
+        }
+        for (f, n) in self.info.iter_mut().zip(counts) {
+            f.blocks = n;
+        }
+    }
+
+    /// The family (position in [`Problem::families`]) that row `row` belongs to.
+    pub(crate) fn family_of_row(&self, row: usize) -> usize {
+        self.info
+            .partition_point(|f| f.rows.end <= row)
+            .min(self.info.len().saturating_sub(1))
     }
 
     /// The row of the original (compiled) problem that row `row` of this one is: `row` itself

@@ -1,7 +1,6 @@
 //! Reports computed by the model itself: statistics, objective per term, violation per family,
 //! the KKT residual, and the derivative check per family.
 
-use crate::index::labelled;
 use crate::model::Class;
 use crate::problem::{Compiled, Problem};
 use crate::EvalError;
@@ -222,9 +221,16 @@ impl Problem {
     pub fn statistics(&self) -> Statistics {
         let mut rows_by_class = [0; 3];
         let mut families = Vec::new();
-        for (c, info) in self.families.iter().zip(self.families()) {
-            rows_by_class[c.entry.class as usize] += info.rows.len();
-            let nnz: usize = c.plans.iter().map(|p| p.free.len() * c.emitted(p)).sum();
+        let mut nnz_of = vec![0; self.info.len()];
+        for c in &self.families {
+            for p in &c.plans {
+                for &(_, r) in &p.emit {
+                    nnz_of[self.family_of_row(r)] += p.free.len();
+                }
+            }
+        }
+        for (info, nnz) in self.families().iter().zip(nnz_of) {
+            rows_by_class[info.class as usize] += info.rows.len();
             families.push(FamilyStats {
                 name: info.name.clone(),
                 class: info.class,
@@ -267,7 +273,7 @@ impl Problem {
         let mut g = vec![0.0; self.m()];
         self.constraints(x, &mut g)?;
         let mut families = Vec::new();
-        for (c, info) in self.families.iter().zip(self.families()) {
+        for info in self.families() {
             let mut worst = 0.0;
             let mut at = None;
             let mut min_slack = f64::INFINITY;
@@ -283,7 +289,7 @@ impl Problem {
             families.push(FamilyViolation {
                 name: info.name.clone(),
                 worst,
-                label: at.map(|r| labelled(&c.entry.name, &c.entry.index.label(c.local_row(r)))),
+                label: at.map(|r| self.row_label(r)),
                 min_slack,
             });
         }
@@ -437,7 +443,7 @@ impl Problem {
                 if c.entry.class == Class::Linear {
                     let k = local.len();
                     let mut h = vec![0.0; k * k];
-                    c.entry.block.hessian(&p.index, &local, &w, &mut h);
+                    c.entry.block.hessian(&p.index, None, &local, &w, &mut h);
                     fc.curvature_if_linear =
                         h.iter().fold(fc.curvature_if_linear, |a, v| a.max(v.abs()));
                 }

@@ -728,3 +728,213 @@ fn restriction_errors_and_shared_blocks() {
     drop(sub);
     assert!(full.block_mut::<Link>("link").is_ok());
 }
+
+// ---------------------------------------------------------------- groups of families
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+/// Per block `i`: a shared "kinematics" `s = x_i + x_{i+1}^2`, then the rows of `circle`
+/// (`s^2`, `s x_i`) and of `line` (`s - x_i`), counting its calls.
+struct Shared {
+    calls: Arc<AtomicUsize>,
+    which: Option<usize>,
+}
+impl Shared {
+    fn rows<S: Scalar>(x: &[S]) -> [S; 3] {
+        let s = x[0] + x[1] * x[1];
+        [s * s, s * x[0], s - x[0]]
+    }
+}
+impl Block for Shared {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        let rows = Self::rows(x);
+        match self.which {
+            None => out.copy_from_slice(&rows),
+            Some(0) => out.copy_from_slice(&rows[..2]),
+            Some(_) => out[0] = rows[2],
+        }
+    }
+    /// Only the rows asked for; counted apart (1000 per call).
+    fn eval_rows<S: Scalar>(&self, i: &[usize], x: &[S], wanted: &[usize], out: &mut [S]) {
+        if self.which.is_some() {
+            return self.eval(i, x, out);
+        }
+        self.calls.fetch_add(1000, Ordering::Relaxed);
+        let rows = Self::rows(x);
+        for &w in wanted {
+            out[w] = rows[w];
+        }
+    }
+}
+
+fn chain_model(group: bool, calls: &Arc<AtomicUsize>) -> Problem {
+    let mut m = Model::new("chain");
+    let x = m.variables("x", 4).start_all(0.5).add().unwrap();
+    m.objective("sq", SumSq)
+        .over(IndexSet::range("i", 0..4))
+        .reads_with(move |i| vec![x.at(i[0])])
+        .add()
+        .unwrap();
+    let blocks = IndexSet::range("i", 0..3);
+    let reads = move |i: &[usize]| vec![x.at(i[0]), x.at(i[0] + 1)];
+    if group {
+        let shared = Shared {
+            calls: calls.clone(),
+            which: None,
+        };
+        m.constraint_group("links", blocks, shared)
+            .member_with("circle", IndexSet::named("r", &["sq", "prod"]), |t| {
+                (-1.0 - t[0] as f64, 4.0 + t[1] as f64)
+            })
+            .member("line", IndexSet::scalar(), f64::NEG_INFINITY, 1.0)
+            .reads_with(reads)
+            .add()
+            .unwrap();
+    } else {
+        for (name, which, rows) in [
+            ("circle", 0, IndexSet::named("r", &["sq", "prod"])),
+            ("line", 1, IndexSet::scalar()),
+        ] {
+            let block = Shared {
+                calls: calls.clone(),
+                which: Some(which),
+            };
+            let b = m
+                .constraints(name, blocks.clone().product(&rows), block)
+                .block_dims(1)
+                .reads_with(reads);
+            if which == 0 {
+                b.bounds_with(|t| (-1.0 - t[0] as f64, 4.0 + t[1] as f64))
+                    .add()
+                    .unwrap();
+            } else {
+                b.upper(1.0).add().unwrap();
+            }
+        }
+    }
+    m.compile().unwrap()
+}
+
+#[test]
+fn a_group_is_its_families_computed_once_per_block() {
+    let (cg, cs) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+    let (g, s) = (chain_model(true, &cg), chain_model(false, &cs));
+    assert_eq!((g.n(), g.m()), (s.n(), s.m()));
+    assert_eq!(g.m(), 9);
+    assert_eq!(g.g_lower(), s.g_lower());
+    assert_eq!(g.g_upper(), s.g_upper());
+    for r in 0..9 {
+        assert_eq!(g.row_label(r), s.row_label(r));
+    }
+    assert_eq!(g.row_label(5), "circle[i=2,r=prod]");
+    assert_eq!(g.row_label(6), "line[i=0]");
+    let names: Vec<_> = g.families().iter().map(|f| f.name.clone()).collect();
+    assert_eq!(names, ["circle", "line"]);
+    assert_eq!(g.families(), s.families());
+
+    let x = [0.3, -1.2, 0.8, 1.7];
+    let (mut gg, mut gs) = (vec![0.0; 9], vec![0.0; 9]);
+    cg.store(0, Ordering::Relaxed);
+    cs.store(0, Ordering::Relaxed);
+    g.constraints(&x, &mut gg).unwrap();
+    s.constraints(&x, &mut gs).unwrap();
+    assert_eq!(gg, gs);
+    // One call per block for the group, one per block and family apart.
+    assert_eq!(cg.load(Ordering::Relaxed), 3);
+    assert_eq!(cs.load(Ordering::Relaxed), 6);
+    let dj = dense_jacobian(&g, &x);
+    assert_eq!(dj, dense_jacobian(&s, &x));
+    let lam: Vec<f64> = (0..9).map(|i| 0.3 * i as f64 - 1.0).collect();
+    let mut hg = vec![0.0; g.hessian_structure().0.len()];
+    let mut hs = vec![0.0; s.hessian_structure().0.len()];
+    g.hessian_values(&x, 0.7, &lam, &mut hg).unwrap();
+    s.hessian_values(&x, 0.7, &lam, &mut hs).unwrap();
+    assert_eq!(g.hessian_structure(), s.hessian_structure());
+    for (a, b) in hg.iter().zip(&hs) {
+        assert!((a - b).abs() < 1e-12, "{hg:?} vs {hs:?}");
+    }
+    let st = g.statistics();
+    assert_eq!(st.families.len(), 2);
+    assert_eq!(st.jacobian_nonzeros, s.statistics().jacobian_nonzeros);
+    assert_eq!(
+        st.families
+            .iter()
+            .map(|f| f.jacobian_nonzeros)
+            .collect::<Vec<_>>(),
+        [12, 6]
+    );
+    let rep = g.report(&x, None).unwrap();
+    let rep_s = s.report(&x, None).unwrap();
+    assert_eq!(rep.families, rep_s.families);
+    for c in g.check_derivatives(&x, &CheckOptions::default()).unwrap() {
+        assert!(c.passed, "{c:?}");
+    }
+    // A restriction keeps member rows of the group, labelled as before.
+    let sub = g.restrict(&[7, 1]).unwrap();
+    assert_eq!(sub.row_label(0), "circle[i=0,r=prod]");
+    assert_eq!(sub.row_label(1), "line[i=1]");
+    assert_eq!(
+        (
+            sub.families()[0].rows.clone(),
+            sub.families()[1].rows.clone()
+        ),
+        (0..1, 1..2)
+    );
+    let mut g2 = vec![0.0; 2];
+    cg.store(0, Ordering::Relaxed);
+    sub.constraints(&x, &mut g2).unwrap();
+    assert_eq!(g2, [gg[1], gg[7]]);
+    // Blocks 0 and 1 each hold one kept row: both are asked for just that row.
+    assert_eq!(cg.load(Ordering::Relaxed), 2000);
+    assert_eq!(dense_jacobian(&sub, &x), [dj[1].clone(), dj[7].clone()]);
+    let mut h_sub = vec![0.0; sub.hessian_structure().0.len()];
+    sub.hessian_values(&x, 0.7, &[lam[1], lam[7]], &mut h_sub)
+        .unwrap();
+    let mut lam_full = vec![0.0; 9];
+    (lam_full[1], lam_full[7]) = (lam[1], lam[7]);
+    let mut h_full = vec![0.0; hg.len()];
+    g.hessian_values(&x, 0.7, &lam_full, &mut h_full).unwrap();
+    for (a, b) in h_sub.iter().zip(&h_full) {
+        assert!((a - b).abs() < 1e-12, "{h_sub:?} vs {h_full:?}");
+    }
+}
+
+#[test]
+fn group_members_need_names_of_their_own() {
+    let calls = Arc::new(AtomicUsize::new(0));
+    let mut m = Model::new("g");
+    let x = m.variables("x", 2).add().unwrap();
+    let shared = |c: &Arc<AtomicUsize>| Shared {
+        calls: c.clone(),
+        which: None,
+    };
+    m.constraints("circle", IndexSet::scalar(), Product)
+        .reads(&[x.all()])
+        .add()
+        .unwrap();
+    let e = m
+        .constraint_group("links", IndexSet::scalar(), shared(&calls))
+        .member("circle", IndexSet::range("r", 0..2), 0.0, 1.0)
+        .member("line", IndexSet::scalar(), 0.0, 1.0)
+        .reads(&[x.all()])
+        .add()
+        .unwrap_err();
+    assert!(e.to_string().contains("`circle`"), "{e}");
+    let e = m
+        .constraint_group("links", IndexSet::scalar(), shared(&calls))
+        .member("line", IndexSet::range("r", 0..2), 0.0, 1.0)
+        .member("line", IndexSet::scalar(), 0.0, 1.0)
+        .reads(&[x.all()])
+        .add()
+        .unwrap_err();
+    assert!(e.to_string().contains("`line`"), "{e}");
+    let e = m
+        .constraint_group("links", IndexSet::scalar(), shared(&calls))
+        .member_with("ok", IndexSet::range("r", 0..3), |t| (t[0] as f64, 0.0))
+        .reads(&[x.all()])
+        .add()
+        .unwrap_err();
+    assert!(e.to_string().contains("ok[r=1]"), "{e}");
+}

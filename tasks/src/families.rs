@@ -27,16 +27,6 @@ pub struct TorsoRows {
     pub margin: f64,
 }
 
-impl Block for TorsoRows {
-    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
-        let q = self.kin.posture(step(index), x);
-        let p = self.kin.spheres(&q);
-        for ((o, c), r) in out.iter_mut().zip(&p).zip(self.kin.radii()) {
-            *o = self.torso.row(c, r + self.margin);
-        }
-    }
-}
-
 /// Table: rows `k`.
 pub struct TableRows {
     /// The arm.
@@ -45,16 +35,6 @@ pub struct TableRows {
     pub height: f64,
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
-}
-
-impl Block for TableRows {
-    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
-        let q = self.kin.posture(step(index), x);
-        let p = self.kin.spheres(&q);
-        for ((o, c), r) in out.iter_mut().zip(&p).zip(self.kin.radii()) {
-            *o = table_row(c, r + self.margin, self.height);
-        }
-    }
 }
 
 /// Obstacles: rows `(l, k)`, object `l` against sphere `k`, with a clearance (mm).
@@ -73,34 +53,6 @@ pub struct ObstacleRows {
     pub pairs: Option<Vec<(usize, usize)>>,
 }
 
-impl Block for ObstacleRows {
-    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
-        let q = self.kin.posture(step(index), x);
-        let p = self.kin.spheres(&q);
-        let radii = self.kin.radii();
-        if let Some(pairs) = &self.pairs {
-            for (o, &(l, k)) in out.iter_mut().zip(pairs) {
-                *o = if self.exempt[l][k] {
-                    S::cst(-1.0)
-                } else {
-                    self.obstacles[l].row(&p[k], radii[k], self.clearance)
-                };
-            }
-            return;
-        }
-        let ns = p.len();
-        for (l, e) in self.obstacles.iter().enumerate() {
-            for k in 0..ns {
-                out[l * ns + k] = if self.exempt[l][k] {
-                    S::cst(-1.0)
-                } else {
-                    e.row(&p[k], radii[k], self.clearance)
-                };
-            }
-        }
-    }
-}
-
 /// The other arm, at rest: rows `(k, k')`, sphere `k` of this arm against sphere `k'` of the
 /// other, `r_k + r_k' - |P_k - P_k'|`.
 pub struct OtherArmRows {
@@ -117,31 +69,181 @@ pub struct OtherArmRows {
     pub pairs: Option<Vec<(usize, usize)>>,
 }
 
-impl OtherArmRows {
-    #[inline]
-    fn row<S: Scalar>(&self, c: &Vec3<S>, r: f64, j: usize) -> S {
-        let o = &self.other[j];
-        let d = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
-        -(dot(d, d)).sqrt() + (r + self.other_radii[j] + self.margin)
+/// Rows computed one at a time from the sphere centres of one sample: the families of the
+/// `collisions` group.
+trait SphereRows {
+    /// The arm.
+    fn kin(&self) -> &ArmKin;
+    /// Rows per block.
+    fn len(&self, spheres: usize) -> usize;
+    /// Row `i` of the block from the sphere centres `p`.
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], i: usize) -> S;
+    /// Every row.
+    fn write<S: Scalar>(&self, p: &[Vec3<S>], out: &mut [S]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.row(p, i);
+        }
     }
 }
 
-impl Block for OtherArmRows {
-    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
-        let q = self.kin.posture(step(index), x);
-        let p = self.kin.spheres(&q);
-        let radii = self.kin.radii();
-        if let Some(pairs) = &self.pairs {
-            for (o, &(k, j)) in out.iter_mut().zip(pairs) {
-                *o = self.row(&p[k], radii[k], j);
+/// A family of [`SphereRows`] on its own: the block computes the spheres of its sample.
+macro_rules! sphere_block {
+    ($t:ty) => {
+        impl Block for $t {
+            fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
+                let kin = self.kin();
+                let q = kin.posture(step(index), x);
+                self.write(&kin.spheres(&q), out);
             }
-            return;
         }
-        let no = self.other.len();
-        for (k, c) in p.iter().enumerate() {
-            for j in 0..no {
-                out[k * no + j] = self.row(c, radii[k], j);
+    };
+}
+
+impl SphereRows for TorsoRows {
+    fn kin(&self) -> &ArmKin {
+        &self.kin
+    }
+    fn len(&self, spheres: usize) -> usize {
+        spheres
+    }
+    #[inline]
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], k: usize) -> S {
+        self.torso.row(&p[k], self.kin.radii()[k] + self.margin)
+    }
+}
+sphere_block!(TorsoRows);
+
+impl SphereRows for TableRows {
+    fn kin(&self) -> &ArmKin {
+        &self.kin
+    }
+    fn len(&self, spheres: usize) -> usize {
+        spheres
+    }
+    #[inline]
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], k: usize) -> S {
+        table_row(&p[k], self.kin.radii()[k] + self.margin, self.height)
+    }
+}
+sphere_block!(TableRows);
+
+impl SphereRows for ObstacleRows {
+    fn kin(&self) -> &ArmKin {
+        &self.kin
+    }
+    fn len(&self, spheres: usize) -> usize {
+        self.pairs
+            .as_ref()
+            .map_or(self.obstacles.len() * spheres, |p| p.len())
+    }
+    #[inline]
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], i: usize) -> S {
+        let (l, k) = match &self.pairs {
+            Some(pairs) => pairs[i],
+            None => (i / p.len(), i % p.len()),
+        };
+        if self.exempt[l][k] {
+            S::cst(-1.0)
+        } else {
+            self.obstacles[l].row(&p[k], self.kin.radii()[k], self.clearance)
+        }
+    }
+}
+sphere_block!(ObstacleRows);
+
+impl SphereRows for OtherArmRows {
+    fn kin(&self) -> &ArmKin {
+        &self.kin
+    }
+    fn len(&self, spheres: usize) -> usize {
+        self.pairs
+            .as_ref()
+            .map_or(spheres * self.other.len(), |p| p.len())
+    }
+    #[inline]
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], i: usize) -> S {
+        let (k, j) = match &self.pairs {
+            Some(pairs) => pairs[i],
+            None => (i / self.other.len(), i % self.other.len()),
+        };
+        let (c, o) = (&p[k], &self.other[j]);
+        let d = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
+        -(dot(d, d)).sqrt() + (self.kin.radii()[k] + self.other_radii[j] + self.margin)
+    }
+}
+sphere_block!(OtherArmRows);
+
+/// The torso, table, obstacle and other-arm rows of one sample computed together, from one
+/// evaluation of the arm's spheres (issue 6): the block of the `collisions` group, whose
+/// members are the families `torso`, `table`, `obstacles` and `other_arm`, in that order (the
+/// last two where the problem has them). The rows and their order are those of the four
+/// families declared apart. A working set ([`nlp_core::Problem::restrict`]) computes only the
+/// rows it carries ([`Block::eval_rows`]).
+pub struct CollisionRows {
+    /// The torso rows.
+    pub torso: TorsoRows,
+    /// The table rows.
+    pub table: TableRows,
+    /// The obstacle rows.
+    pub obstacles: Option<ObstacleRows>,
+    /// The other arm's rows.
+    pub other: Option<OtherArmRows>,
+}
+
+impl CollisionRows {
+    /// The row `i` of the block (all members' rows, in order).
+    #[inline]
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], mut i: usize) -> S {
+        let ns = p.len();
+        if i < ns {
+            return self.torso.row(p, i);
+        }
+        i -= ns;
+        if i < ns {
+            return self.table.row(p, i);
+        }
+        i -= ns;
+        if let Some(o) = &self.obstacles {
+            let n = o.len(ns);
+            if i < n {
+                return o.row(p, i);
             }
+            i -= n;
+        }
+        match &self.other {
+            Some(o) => o.row(p, i),
+            None => S::zero(),
+        }
+    }
+
+    fn spheres<S: Scalar>(&self, index: &[usize], x: &[S]) -> Vec<Vec3<S>> {
+        let kin = &self.torso.kin;
+        kin.spheres(&kin.posture(step(index), x))
+    }
+}
+
+impl Block for CollisionRows {
+    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
+        let p = self.spheres(index, x);
+        let ns = p.len();
+        let (torso, rest) = out.split_at_mut(ns);
+        self.torso.write(&p, torso);
+        let (table, mut rest) = rest.split_at_mut(ns);
+        self.table.write(&p, table);
+        if let Some(o) = &self.obstacles {
+            let (rows, more) = rest.split_at_mut(o.len(ns));
+            o.write(&p, rows);
+            rest = more;
+        }
+        if let Some(o) = &self.other {
+            o.write(&p, rest);
+        }
+    }
+
+    fn eval_rows<S: Scalar>(&self, index: &[usize], x: &[S], wanted: &[usize], out: &mut [S]) {
+        let p = self.spheres(index, x);
+        for &i in wanted {
+            out[i] = self.row(&p, i);
         }
     }
 }
@@ -164,6 +266,15 @@ impl Block for TargetRows {
         let p = self.kin.spheres(&q);
         for ((o, c), r) in out.iter_mut().zip(&p).zip(self.kin.radii()) {
             *o = self.target.row(c, r, self.clearance[i]);
+        }
+    }
+
+    fn eval_rows<S: Scalar>(&self, index: &[usize], x: &[S], wanted: &[usize], out: &mut [S]) {
+        let i = step(index);
+        let p = self.kin.spheres(&self.kin.posture(i, x));
+        let radii = self.kin.radii();
+        for &k in wanted {
+            out[k] = self.target.row(&p[k], radii[k], self.clearance[i]);
         }
     }
 }

@@ -4,8 +4,8 @@
 use crate::costs::{HandPathSegment, JointDisplacement, DEFAULT_WEIGHTS};
 use crate::error::PlanError;
 use crate::families::{
-    ObstacleRows, OtherArmRows, PoseMode, PoseRows, TableRows, TargetRows, TorsoRows,
-    TrajectoryJoints,
+    CollisionRows, ObstacleRows, OtherArmRows, PoseMode, PoseRows, TableRows, TargetRows,
+    TorsoRows, TrajectoryJoints,
 };
 use crate::kin::{ArmKin, Layout};
 use crate::trajectory::{bounce, direct, samples, Timing};
@@ -268,7 +268,9 @@ fn names(v: &[String]) -> Vec<&str> {
     v.iter().map(|s| s.as_str()).collect()
 }
 
-/// Adds the collision families (torso, table, obstacles, other arm) over `blocks` x spheres.
+/// Adds the collision families (torso, table, obstacles, other arm) over `blocks` x spheres,
+/// as one group: a block computes the arm's spheres once for the rows of all four (issue 6).
+#[allow(clippy::too_many_arguments)]
 fn add_collisions(
     m: &mut Model,
     robot: &Robot,
@@ -280,54 +282,23 @@ fn add_collisions(
     margin: f64,
     pairs: Option<&PairSet>,
 ) -> Result<(), PlanError> {
-    let bd = blocks.dims().len();
     let spheres = sphere_set(kin);
     let sp = names(&spheres);
-    let per_sphere = |b: &IndexSet| b.clone().times_named("k", &sp);
-    m.constraints(
-        "torso",
-        per_sphere(&blocks),
-        TorsoRows {
-            kin: kin.clone(),
-            torso: robot.torso.clone(),
-            margin,
-        },
-    )
-    .block_dims(bd)
-    .reads(&[x])
-    .upper(0.0)
-    .add()?;
-    m.constraints(
-        "table",
-        per_sphere(&blocks),
-        TableRows {
-            kin: kin.clone(),
-            height: robot.table_height,
-            margin,
-        },
-    )
-    .block_dims(bd)
-    .reads(&[x])
-    .upper(0.0)
-    .add()?;
-    if !setting.obstacles.is_empty() && !pairs.is_some_and(|p| p.obstacles.is_empty()) {
-        let obj_names: Vec<&str> = setting.obstacles.iter().map(|o| o.name.as_str()).collect();
+    let per_sphere = IndexSet::named("k", &sp);
+    let ns = spheres.len();
+    let obj_names: Vec<&str> = setting.obstacles.iter().map(|o| o.name.as_str()).collect();
+    let obstacles = (!setting.obstacles.is_empty()
+        && !pairs.is_some_and(|p| p.obstacles.is_empty()))
+    .then(|| {
         let n15 = robot_model::N_SPHERES;
         let exempt = setting
             .obstacles
             .iter()
-            .map(|o| {
-                (0..spheres.len())
-                    .map(|k| o.exempt_carried && k >= n15)
-                    .collect()
-            })
+            .map(|o| (0..ns).map(|k| o.exempt_carried && k >= n15).collect())
             .collect();
-        let (index, obstacle_pairs) = match pairs {
+        let (rows, obstacle_pairs) = match pairs {
             None => (
-                blocks
-                    .clone()
-                    .times_named("object", &obj_names)
-                    .times_named("k", &sp),
+                IndexSet::named("object", &obj_names).times_named("k", &sp),
                 None,
             ),
             Some(ps) => {
@@ -337,68 +308,74 @@ fn add_collisions(
                     .map(|&(l, k)| format!("{}/{}", obj_names[l], sp[k]))
                     .collect();
                 (
-                    blocks.clone().times_named("pair", &names(&labels)),
+                    IndexSet::named("pair", &names(&labels)),
                     Some(ps.obstacles.clone()),
                 )
             }
         };
-        m.constraints(
-            "obstacles",
-            index,
-            ObstacleRows {
-                kin: kin.clone(),
-                obstacles: setting
-                    .obstacles
-                    .iter()
-                    .map(|o| o.shape.prepared())
-                    .collect(),
-                exempt,
-                clearance: settings.obstacle_clearance,
-                pairs: obstacle_pairs,
-            },
-        )
-        .block_dims(bd)
-        .reads(&[x])
-        .upper(0.0)
-        .add()?;
-    }
-    if !setting.other.spheres.is_empty() && !pairs.is_some_and(|p| p.other.is_empty()) {
-        let (index, other_pairs) = match pairs {
-            None => (
-                blocks
-                    .clone()
-                    .times_named("k", &sp)
-                    .times("j", 0..setting.other.spheres.len()),
-                None,
-            ),
-            Some(ps) => {
-                let labels: Vec<String> = ps
-                    .other
-                    .iter()
-                    .map(|&(k, j)| format!("{}/{}", sp[k], j))
-                    .collect();
-                (
-                    blocks.clone().times_named("pair", &names(&labels)),
-                    Some(ps.other.clone()),
-                )
-            }
+        let block = ObstacleRows {
+            kin: kin.clone(),
+            obstacles: setting
+                .obstacles
+                .iter()
+                .map(|o| o.shape.prepared())
+                .collect(),
+            exempt,
+            clearance: settings.obstacle_clearance,
+            pairs: obstacle_pairs,
         };
-        m.constraints(
-            "other_arm",
-            index,
-            OtherArmRows {
+        (block, rows)
+    });
+    let other = (!setting.other.spheres.is_empty() && !pairs.is_some_and(|p| p.other.is_empty()))
+        .then(|| {
+            let (rows, other_pairs) = match pairs {
+                None => (
+                    IndexSet::named("k", &sp).times("j", 0..setting.other.spheres.len()),
+                    None,
+                ),
+                Some(ps) => {
+                    let labels: Vec<String> = ps
+                        .other
+                        .iter()
+                        .map(|&(k, j)| format!("{}/{}", sp[k], j))
+                        .collect();
+                    (
+                        IndexSet::named("pair", &names(&labels)),
+                        Some(ps.other.clone()),
+                    )
+                }
+            };
+            let block = OtherArmRows {
                 kin: kin.clone(),
                 other: setting.other.spheres.clone(),
                 other_radii: setting.other.radii.clone(),
                 margin,
                 pairs: other_pairs,
-            },
-        )
-        .block_dims(bd)
-        .reads(&[x])
-        .upper(0.0)
-        .add()?;
+            };
+            (block, rows)
+        });
+    let mut members = vec![("torso", per_sphere.clone()), ("table", per_sphere)];
+    members.extend(obstacles.as_ref().map(|(_, r)| ("obstacles", r.clone())));
+    members.extend(other.as_ref().map(|(_, r)| ("other_arm", r.clone())));
+    let block = CollisionRows {
+        torso: TorsoRows {
+            kin: kin.clone(),
+            torso: robot.torso.clone(),
+            margin,
+        },
+        table: TableRows {
+            kin: kin.clone(),
+            height: robot.table_height,
+            margin,
+        },
+        obstacles: obstacles.map(|(b, _)| b),
+        other: other.map(|(b, _)| b),
+    };
+    let mut g = m.constraint_group("collisions", blocks, block).reads(&[x]);
+    for (name, rows) in members {
+        g = g.member(name, rows, f64::NEG_INFINITY, 0.0);
     }
+    g.add()?;
     Ok(())
 }
 

@@ -126,13 +126,11 @@ fn every_family_and_cost_term_has_exact_derivatives() {
             .check_derivatives(&xb, &nlp_core::CheckOptions::default())
             .unwrap();
         let names: Vec<&str> = checks.iter().map(|c| c.name.as_str()).collect();
+        // The torso, table, obstacle and other-arm families are one group, `collisions`.
         for want in [
             "hand_path",
             "joint_limits",
-            "torso",
-            "table",
-            "obstacles",
-            "other_arm",
+            "collisions",
             "target_clearance",
         ] {
             assert!(names.contains(&want), "{names:?}");
@@ -140,5 +138,59 @@ fn every_family_and_cost_term_has_exact_derivatives() {
         for c in checks {
             assert!(c.passed, "{c:?}");
         }
+        let families: Vec<&str> = pb.families().iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(
+            families,
+            [
+                "joint_limits",
+                "torso",
+                "table",
+                "obstacles",
+                "other_arm",
+                "target_clearance"
+            ]
+        );
+        restricted_rows_are_the_full_ones(&pb, &xb);
+    }
+}
+
+/// A working set of every seventh row computes exactly the full problem's rows, Jacobian rows
+/// and (with the multipliers of the other rows zero) Hessian: the blocks that evaluate only
+/// the rows they are asked for (`Block::eval_rows`) agree with their full evaluation.
+fn restricted_rows_are_the_full_ones(p: &nlp_core::Problem, x: &[f64]) {
+    let keep: Vec<usize> = (0..p.m()).step_by(7).collect();
+    let sub = p.restrict(&keep).unwrap();
+    let (mut g, mut gs) = (vec![0.0; p.m()], vec![0.0; sub.m()]);
+    p.constraints(x, &mut g).unwrap();
+    sub.constraints(x, &mut gs).unwrap();
+    let dense = |q: &nlp_core::Problem| {
+        let (r, c) = q.jacobian_structure();
+        let mut v = vec![0.0; r.len()];
+        q.jacobian_values(x, &mut v).unwrap();
+        let mut d = vec![vec![0.0; q.n()]; q.m()];
+        for ((&i, &j), v) in r.iter().zip(c).zip(v) {
+            d[i][j] += v;
+        }
+        d
+    };
+    let (dj, djs) = (dense(p), dense(&sub));
+    for (i, &r) in keep.iter().enumerate() {
+        assert_eq!(gs[i], g[r], "{}", p.row_label(r));
+        assert_eq!(djs[i], dj[r], "{}", p.row_label(r));
+        assert_eq!(sub.row_label(i), p.row_label(r));
+    }
+    let lam_sub: Vec<f64> = (0..sub.m())
+        .map(|i| 0.01 * (i % 13) as f64 - 0.05)
+        .collect();
+    let mut lam = vec![0.0; p.m()];
+    for (i, &r) in keep.iter().enumerate() {
+        lam[r] = lam_sub[i];
+    }
+    let nh = p.hessian_structure().0.len();
+    let (mut h, mut hs) = (vec![0.0; nh], vec![0.0; nh]);
+    p.hessian_values(x, 1.0, &lam, &mut h).unwrap();
+    sub.hessian_values(x, 1.0, &lam_sub, &mut hs).unwrap();
+    for (a, b) in h.iter().zip(&hs) {
+        assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{a} vs {b}");
     }
 }
