@@ -71,15 +71,16 @@ for name, qs in off.items():
 print("\nWhole plan (sum of the solves): %.2f s without screening, %.2f s with (medians).\n" % (med(tot_off), med(tot_on)))
 ws = load("ws")
 print(f"## The same with working sets (`working_set = true`, median of {reps} plans)\n")
-print("| problem | M | rows of the last working set | solves | objective | relative change | iter | time_s | eval_s |")
+print("| problem | M | rows of the last working set | solves | objective | change against the whole problem | iter | time_s | eval_s |")
 print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
 tot_ws = [0.0] * reps
 for name, qs in ws.items():
     for i, q in enumerate(qs): tot_ws[i] += q["time_s"]
     ref = off[name][0]["objective"] if name in off else float("nan")
     q = qs[0]; w = q.get("working_set") or {}
-    rel = abs(q["objective"] - ref) / max(abs(ref), 1e-12)
-    print("| %s | %d | %s | %s | %.8f | %.1e | %s | %.3f | %.3f |" % (name, q["m"], w.get("rows", "-"), w.get("rounds", "-"),
+    diff = abs(q["objective"] - ref)
+    rel = "%.1e" % (diff / abs(ref)) if diff >= 1e-8 else "< 1e-8 (absolute)"
+    print("| %s | %d | %s | %s | %.8f | %s | %s | %.3f | %.3f |" % (name, q["m"], w.get("rows", "-"), w.get("rounds", "-"),
         q["objective"], rel, q["iterations"], med([x["time_s"] for x in qs]), med([x["time_eval_s"] for x in qs])))
 print("\nWhole plan with working sets: %.2f s (median).\n" % med(tot_ws))
 print("## Scaling of P1b (one solve each; extra obstacles at N_T = 20, out of reach)\n")
