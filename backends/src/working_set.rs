@@ -135,17 +135,24 @@ pub fn solve_working_set(
     let mut inner_evals = EvalStats::default();
     let mut iterations: Option<usize> = None;
     let mut from = start.x.clone();
-    loop {
+    let (last, used) = loop {
         let sub = p.restrict(&set).map_err(|e| SolverError::Native {
             solver: "working set".into(),
             message: e.to_string(),
         })?;
         let r = solver.solve(&sub, &Start::point(from.clone()), obs)?;
         inner_evals = inner_evals.plus(&r.evals);
-        iterations = match (iterations, r.iterations) {
-            (Some(a), Some(b)) => Some(a + b),
-            (a, b) => a.or(b),
-        };
+        iterations = add_iterations(iterations, r.iterations);
+        if !r.status.is_success() && set.len() < p.m() {
+            // The working set's solve failed (a nonconvex problem can fail on a relaxation
+            // where it succeeds in full): solve the whole problem from the caller's start.
+            // Its evaluations are counted by `stats0`.
+            rounds.push(round(&r, set.len(), 0, 0));
+            let r = solver.solve(p, start, obs)?;
+            iterations = add_iterations(iterations, r.iterations);
+            rounds.push(round(&r, p.m(), 0, 0));
+            break (r, (0..p.m()).collect());
+        }
         let (near, g) = near_rows(p, &r.x, opts.add_radius)?;
         let (lo, hi) = (p.g_lower(), p.g_upper());
         let violated: Vec<usize> = (0..p.m())
@@ -157,76 +164,57 @@ pub fn solve_working_set(
         grown.sort_unstable();
         grown.dedup();
         let added = grown.len() - before;
-        rounds.push(Round {
-            rows: before,
-            status: r.status.to_string(),
-            iterations: r.iterations,
-            time: r.time_total,
-            violated: violated.len(),
-            added,
-        });
-        if !r.status.is_success() && set.len() < p.m() {
-            // The working set's solve failed (a nonconvex problem can fail on a relaxation
-            // where it succeeds in full): solve the whole problem from the caller's start.
-            let all: Vec<usize> = (0..p.m()).collect();
-            let r = solver.solve(p, start, obs)?;
-            // The whole problem's own evaluations are counted by `stats0`.
-            iterations = match (iterations, r.iterations) {
-                (Some(a), Some(b)) => Some(a + b),
-                (a, b) => a.or(b),
-            };
-            rounds.push(Round {
-                rows: p.m(),
-                status: r.status.to_string(),
-                iterations: r.iterations,
-                time: r.time_total,
-                violated: 0,
-                added: 0,
-            });
-            return Ok(finish(
-                p,
-                &all,
-                r,
-                rounds,
-                started,
-                stats0,
-                inner_evals,
-                iterations,
-                tol,
-            ));
-        }
+        rounds.push(round(&r, before, violated.len(), added));
         let done = violated.is_empty() || !r.status.is_success() || added == 0;
         if done || rounds.len() >= opts.max_rounds {
-            return Ok(finish(
-                p,
-                &set,
-                r,
-                rounds,
-                started,
-                stats0,
-                inner_evals,
-                iterations,
-                tol,
-            ));
+            break (r, set);
         }
         set = grown;
         from = match opts.restart {
             Restart::FromAnswer => r.x,
             Restart::FromStart => start.x.clone(),
         };
+    };
+    Ok(finish(
+        p,
+        &used,
+        last,
+        rounds,
+        started,
+        (stats0, inner_evals),
+        iterations,
+        tol,
+    ))
+}
+
+/// Iterations of two solves together, where either counts them.
+fn add_iterations(a: Option<usize>, b: Option<usize>) -> Option<usize> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a + b),
+        (a, b) => a.or(b),
+    }
+}
+
+/// The record of one solve of `rows` rows.
+fn round(r: &SolveResult, rows: usize, violated: usize, added: usize) -> Round {
+    Round {
+        rows,
+        status: r.status.to_string(),
+        iterations: r.iterations,
+        time: r.time_total,
+        violated,
+        added,
     }
 }
 
 /// The last round's answer rechecked against the whole problem.
-#[allow(clippy::too_many_arguments)]
 fn finish(
     p: &Problem,
     set: &[usize],
     last: SolveResult,
     rounds: Vec<Round>,
     started: Instant,
-    stats0: EvalStats,
-    inner: EvalStats,
+    (stats0, inner): (EvalStats, EvalStats),
     iterations: Option<usize>,
     tol: f64,
 ) -> WorkingSetSolve {
@@ -254,6 +242,7 @@ fn finish(
     };
     let (status, report) = recheck(p, &raw, tol);
     let time_total = started.elapsed();
+    // The whole problem's evaluations since the start, and the working sets' own.
     let evals = p.eval_stats().since(&stats0).plus(&inner);
     let time_in_evaluations = Duration::from_secs_f64(evals.seconds()).min(time_total);
     WorkingSetSolve {

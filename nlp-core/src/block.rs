@@ -48,6 +48,14 @@ impl<B: Block> BlockFn for At<'_, B> {
     }
 }
 
+fn at<'a, B>(block: &'a B, index: &'a [usize], wanted: Option<&'a [usize]>) -> At<'a, B> {
+    At {
+        block,
+        index,
+        wanted,
+    }
+}
+
 /// Object-safe face of a [`Block`], so that a model can hold blocks of different types.
 pub(crate) trait ErasedBlock: Send + Sync {
     fn values(&self, index: &[usize], wanted: Option<&[usize]>, x: &[f64], out: &mut [f64]);
@@ -82,12 +90,7 @@ pub(crate) trait ErasedBlock: Send + Sync {
 
 impl<B: Block> ErasedBlock for B {
     fn values(&self, index: &[usize], wanted: Option<&[usize]>, x: &[f64], out: &mut [f64]) {
-        let at = At {
-            block: self,
-            index,
-            wanted,
-        };
-        autodiff::values(&at, x, out)
+        autodiff::values(&at(self, index, wanted), x, out)
     }
     fn jacobian(
         &self,
@@ -97,12 +100,7 @@ impl<B: Block> ErasedBlock for B {
         vals: &mut [f64],
         jac: &mut [f64],
     ) {
-        let at = At {
-            block: self,
-            index,
-            wanted,
-        };
-        autodiff::jacobian(&at, x, vals, jac)
+        autodiff::jacobian(&at(self, index, wanted), x, vals, jac)
     }
     fn hessian(
         &self,
@@ -112,12 +110,7 @@ impl<B: Block> ErasedBlock for B {
         w: &[f64],
         h: &mut [f64],
     ) {
-        let at = At {
-            block: self,
-            index,
-            wanted,
-        };
-        autodiff::hessian_weighted_ff(&at, x, w, h)
+        autodiff::hessian_weighted_ff(&at(self, index, wanted), x, w, h)
     }
     fn check(
         &self,
@@ -127,12 +120,7 @@ impl<B: Block> ErasedBlock for B {
         w: &[f64],
         opts: &CheckOptions,
     ) -> DerivativeCheck {
-        let at = At {
-            block: self,
-            index,
-            wanted: None,
-        };
-        autodiff::check_block(&at, r, x, w, opts)
+        autodiff::check_block(&at(self, index, None), r, x, w, opts)
     }
     fn as_any(&self) -> &dyn Any {
         self

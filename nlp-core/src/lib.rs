@@ -66,7 +66,7 @@ pub use autodiff::{CheckOptions, Scalar, WorstEntry};
 pub use block::Block;
 pub use error::{EvalError, ModelError};
 pub use index::{Dim, IndexRange, IndexSet};
-pub use model::{Class, FamilyBuilder, Model, TermBuilder, VarsBuilder};
+pub use model::{Class, FamilyBuilder, GroupBuilder, Model, TermBuilder, VarsBuilder};
 pub use problem::{FamilyInfo, Problem};
 pub use report::{
     FamilyCheck, FamilyStats, FamilyViolation, KktReport, Multipliers, PointReport, Statistics,

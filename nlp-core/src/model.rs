@@ -351,6 +351,30 @@ fn check_sels(model: &Model, who: &str, sels: &[Sel]) -> Result<(), ModelError> 
     Ok(())
 }
 
+/// The methods every builder shares: which variables the blocks read, and the class.
+macro_rules! reads_and_class {
+    ($what:literal) => {
+        /// Every block reads these variables, in this order.
+        pub fn reads(mut self, sels: &[Sel]) -> Self {
+            self.reads = Some(Reads::Same(sels.to_vec()));
+            self
+        }
+        /// The variables read by a block, from the values of its index tuple.
+        pub fn reads_with(
+            mut self,
+            f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static,
+        ) -> Self {
+            self.reads = Some(Reads::PerBlock(Arc::new(f)));
+            self
+        }
+        #[doc = concat!("The class of the ", $what, " (nonlinear unless told).")]
+        pub fn class(mut self, class: Class) -> Self {
+            self.class = class;
+            self
+        }
+    };
+}
+
 /// Declares an objective term; finish with [`TermBuilder::add`].
 pub struct TermBuilder<'m> {
     model: &'m mut Model,
@@ -367,21 +391,7 @@ impl TermBuilder<'_> {
         self.index = index;
         self
     }
-    /// Every block reads these variables, in this order.
-    pub fn reads(mut self, sels: &[Sel]) -> Self {
-        self.reads = Some(Reads::Same(sels.to_vec()));
-        self
-    }
-    /// The variables read by a block, from its index tuple.
-    pub fn reads_with(mut self, f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static) -> Self {
-        self.reads = Some(Reads::PerBlock(Arc::new(f)));
-        self
-    }
-    /// The term's class (nonlinear unless told).
-    pub fn class(mut self, class: Class) -> Self {
-        self.class = class;
-        self
-    }
+    reads_and_class!("term");
     /// Validates and adds the term.
     pub fn add(self) -> Result<(), ModelError> {
         self.model.claim("objective term", &self.name)?;
@@ -430,21 +440,7 @@ impl FamilyBuilder<'_> {
         self.block_dims = k;
         self
     }
-    /// Every block reads these variables, in this order.
-    pub fn reads(mut self, sels: &[Sel]) -> Self {
-        self.reads = Some(Reads::Same(sels.to_vec()));
-        self
-    }
-    /// The variables read by a block, from the values of its index tuple.
-    pub fn reads_with(mut self, f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static) -> Self {
-        self.reads = Some(Reads::PerBlock(Arc::new(f)));
-        self
-    }
-    /// The family's class (nonlinear unless told).
-    pub fn class(mut self, class: Class) -> Self {
-        self.class = class;
-        self
-    }
+    reads_and_class!("family");
     /// `lower <= g <= upper` for every row (equality when equal; infinite sides allowed).
     pub fn bounds(mut self, lower: f64, upper: f64) -> Self {
         self.bounds = RowBounds::Uniform(lower, upper);
@@ -564,21 +560,7 @@ impl GroupBuilder<'_> {
             .push((name.to_string(), rows, RowBounds::PerRow(Box::new(f))));
         self
     }
-    /// Every block reads these variables, in this order.
-    pub fn reads(mut self, sels: &[Sel]) -> Self {
-        self.reads = Some(Reads::Same(sels.to_vec()));
-        self
-    }
-    /// The variables read by a block, from the values of its index tuple.
-    pub fn reads_with(mut self, f: impl Fn(&[usize]) -> Vec<Sel> + Send + Sync + 'static) -> Self {
-        self.reads = Some(Reads::PerBlock(Arc::new(f)));
-        self
-    }
-    /// The class of every member (nonlinear unless told).
-    pub fn class(mut self, class: Class) -> Self {
-        self.class = class;
-        self
-    }
+    reads_and_class!("group (every member)");
 
     /// Validates and adds the group and its members.
     pub fn add(self) -> Result<(), ModelError> {
