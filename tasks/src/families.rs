@@ -2,7 +2,9 @@
 //!
 //! Every family is evaluated per block: in a final posture problem (Pa) the whole family is one
 //! block; in a bounce posture problem (Pb) there is one block per time sample `i`, and the
-//! block computes the arm's spheres once for all its rows. Rows are `h <= 0` as in the paper.
+//! block computes the arm's spheres once for all its rows. The torso, table, obstacle and
+//! other-arm rows are the members of one group ([`CollisionRows`]), so their spheres are
+//! computed once for all four. Rows are `h <= 0` as in the paper.
 
 use crate::kin::ArmKin;
 use autodiff::Scalar;
@@ -69,11 +71,9 @@ pub struct OtherArmRows {
     pub pairs: Option<Vec<(usize, usize)>>,
 }
 
-/// Rows computed one at a time from the sphere centres of one sample: the families of the
-/// `collisions` group.
+/// Rows computed one at a time from the sphere centres of one sample: the members of the
+/// `collisions` group ([`CollisionRows`]).
 trait SphereRows {
-    /// The arm.
-    fn kin(&self) -> &ArmKin;
     /// Rows per block.
     fn len(&self, spheres: usize) -> usize;
     /// Row `i` of the block from the sphere centres `p`.
@@ -86,23 +86,7 @@ trait SphereRows {
     }
 }
 
-/// A family of [`SphereRows`] on its own: the block computes the spheres of its sample.
-macro_rules! sphere_block {
-    ($t:ty) => {
-        impl Block for $t {
-            fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
-                let kin = self.kin();
-                let q = kin.posture(step(index), x);
-                self.write(&kin.spheres(&q), out);
-            }
-        }
-    };
-}
-
 impl SphereRows for TorsoRows {
-    fn kin(&self) -> &ArmKin {
-        &self.kin
-    }
     fn len(&self, spheres: usize) -> usize {
         spheres
     }
@@ -111,12 +95,8 @@ impl SphereRows for TorsoRows {
         self.torso.row(&p[k], self.kin.radii()[k] + self.margin)
     }
 }
-sphere_block!(TorsoRows);
 
 impl SphereRows for TableRows {
-    fn kin(&self) -> &ArmKin {
-        &self.kin
-    }
     fn len(&self, spheres: usize) -> usize {
         spheres
     }
@@ -125,12 +105,8 @@ impl SphereRows for TableRows {
         table_row(&p[k], self.kin.radii()[k] + self.margin, self.height)
     }
 }
-sphere_block!(TableRows);
 
 impl SphereRows for ObstacleRows {
-    fn kin(&self) -> &ArmKin {
-        &self.kin
-    }
     fn len(&self, spheres: usize) -> usize {
         self.pairs
             .as_ref()
@@ -149,12 +125,8 @@ impl SphereRows for ObstacleRows {
         }
     }
 }
-sphere_block!(ObstacleRows);
 
 impl SphereRows for OtherArmRows {
-    fn kin(&self) -> &ArmKin {
-        &self.kin
-    }
     fn len(&self, spheres: usize) -> usize {
         self.pairs
             .as_ref()
@@ -171,7 +143,6 @@ impl SphereRows for OtherArmRows {
         -(dot(d, d)).sqrt() + (self.kin.radii()[k] + self.other_radii[j] + self.margin)
     }
 }
-sphere_block!(OtherArmRows);
 
 /// The torso, table, obstacle and other-arm rows of one sample computed together, from one
 /// evaluation of the arm's spheres (issue 6): the block of the `collisions` group, whose

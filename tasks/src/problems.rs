@@ -270,7 +270,6 @@ fn names(v: &[String]) -> Vec<&str> {
 
 /// Adds the collision families (torso, table, obstacles, other arm) over `blocks` x spheres,
 /// as one group: a block computes the arm's spheres once for the rows of all four (issue 6).
-#[allow(clippy::too_many_arguments)]
 fn add_collisions(
     m: &mut Model,
     robot: &Robot,
