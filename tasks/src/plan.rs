@@ -141,6 +141,68 @@ pub struct ProblemOut {
     /// With `working_set = true`: the solves and the rows of the last working set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub working_set: Option<WorkingSetOut>,
+    /// Model evaluations of the solve, by kind (absent in plans written before they were
+    /// recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluations: Option<EvaluationsOut>,
+}
+
+/// Calls and time of one kind of model evaluation.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CountOut {
+    /// Calls.
+    pub calls: u64,
+    /// Time (s).
+    pub time_s: f64,
+}
+
+/// The model evaluations of a solve ([`ProblemOut::evaluations`]): objective, its gradient,
+/// the rows, the Jacobian (with or without the rows) and the Hessian of the Lagrangian.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EvaluationsOut {
+    /// Objective values.
+    pub f: CountOut,
+    /// Objective gradients.
+    pub grad: CountOut,
+    /// Row values.
+    pub g: CountOut,
+    /// Jacobians.
+    pub jac: CountOut,
+    /// Hessians.
+    pub hess: CountOut,
+}
+
+impl EvaluationsOut {
+    /// Both solves' evaluations together.
+    pub fn plus(&self, o: &EvaluationsOut) -> EvaluationsOut {
+        let s = |a: CountOut, b: CountOut| CountOut {
+            calls: a.calls + b.calls,
+            time_s: a.time_s + b.time_s,
+        };
+        EvaluationsOut {
+            f: s(self.f, o.f),
+            grad: s(self.grad, o.grad),
+            g: s(self.g, o.g),
+            jac: s(self.jac, o.jac),
+            hess: s(self.hess, o.hess),
+        }
+    }
+}
+
+impl From<&nlp_core::EvalStats> for EvaluationsOut {
+    fn from(e: &nlp_core::EvalStats) -> Self {
+        let c = |k: nlp_core::EvalCount| CountOut {
+            calls: k.calls,
+            time_s: k.nanos as f64 * 1e-9,
+        };
+        EvaluationsOut {
+            f: c(e.f),
+            grad: c(e.grad),
+            g: c(e.g),
+            jac: c(e.jac),
+            hess: c(e.hess),
+        }
+    }
 }
 
 /// How a problem solved by working sets went ([`ProblemOut::working_set`]).

@@ -3,8 +3,8 @@
 //! their hands, so that the scene changes along the sequence.
 
 use crate::plan::{
-    CarriedOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SegmentOut, SettingsOut,
-    TargetOut, WorkingSetOut, SCHEMA,
+    CarriedOut, EvaluationsOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SegmentOut,
+    SettingsOut, TargetOut, WorkingSetOut, SCHEMA,
 };
 use crate::problems::{
     bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,
@@ -190,6 +190,7 @@ impl Planner<'_> {
             max_violation: r.max_violation(),
             families,
             working_set,
+            evaluations: Some((&r.evals).into()),
         };
         self.progress.done(&row);
         if !r.status.is_success() {
@@ -238,6 +239,7 @@ impl Planner<'_> {
             SCREEN_DISTANCE,
         );
         let (mut time, mut time_eval, mut iterations) = (0.0, 0.0, None);
+        let mut evaluations: Option<EvaluationsOut> = None;
         loop {
             let p = bounce_posture_with(
                 name,
@@ -253,6 +255,10 @@ impl Planner<'_> {
             let (x, row) = self.solve(name, "bounce", &p)?;
             time += row.time_s;
             time_eval += row.time_eval_s;
+            evaluations = match (evaluations, row.evaluations) {
+                (Some(a), Some(b)) => Some(a.plus(&b)),
+                (a, b) => a.or(b),
+            };
             iterations = match (iterations, row.iterations) {
                 (Some(a), Some(b)) => Some(a + b),
                 (a, b) => a.or(b),
@@ -297,6 +303,7 @@ impl Planner<'_> {
                     iterations,
                     time_s: time,
                     time_eval_s: time_eval,
+                    evaluations,
                     max_violation: rep.max_violation,
                     families,
                     ..row

@@ -43,6 +43,19 @@ fn working_set_answers_satisfy_every_row_of_the_whole_problems() {
         assert!(set.rounds >= 1);
         assert!(set.rows < w.m, "{}: {} of {}", w.name, set.rows, w.m);
         assert!(w.max_violation <= 1e-6, "{}: {}", w.name, w.max_violation);
+        // Every solve records its evaluations by kind; they add up to its evaluation time.
+        for r in [w, f] {
+            let e = r.evaluations.expect("evaluations");
+            assert!(e.f.calls > 0 && e.g.calls > 0 && e.jac.calls > 0 && e.hess.calls > 0);
+            let sum = e.f.time_s + e.grad.time_s + e.g.time_s + e.jac.time_s + e.hess.time_s;
+            assert!(sum <= r.time_s, "{}: {sum} > {}", r.name, r.time_s);
+            assert!(
+                (sum - r.time_eval_s).abs() <= 1e-6 + 1e-9 * r.time_eval_s,
+                "{}: {sum} vs {}",
+                r.name,
+                r.time_eval_s
+            );
+        }
         for fam in &w.families {
             assert!(fam.worst_violation <= 1e-6, "{}", fam.name);
         }

@@ -111,6 +111,20 @@ impl Progress for Printer {
                 r.time_eval_s,
                 r.time_s - r.time_eval_s
             );
+            if let Some(e) = &r.evaluations {
+                let kinds = [
+                    ("f", e.f),
+                    ("grad f", e.grad),
+                    ("g", e.g),
+                    ("Jacobian", e.jac),
+                    ("Hessian", e.hess),
+                ];
+                let parts: Vec<String> = kinds
+                    .iter()
+                    .map(|(k, c)| format!("{k} {} ({:.3} s)", c.calls, c.time_s))
+                    .collect();
+                eprintln!("    evaluations: {}", parts.join(", "));
+            }
         } else {
             eprintln!("  {}: {} in {:.3} s", r.name, r.status, r.time_s);
         }
