@@ -124,6 +124,20 @@ impl World {
     }
 }
 
+/// The plan's line per family of `p` from the model's report at a point.
+fn families_out(rep: &nlp_core::PointReport, p: &Problem) -> Vec<FamilyOut> {
+    rep.families
+        .iter()
+        .zip(p.families())
+        .map(|(f, info)| FamilyOut {
+            name: f.name.clone(),
+            rows: info.rows.len(),
+            worst_violation: f.worst,
+            min_slack: f.min_slack,
+        })
+        .collect()
+}
+
 impl Planner<'_> {
     /// Solves one problem; an unsolved problem is an error naming the worst family.
     fn solve(
@@ -162,18 +176,7 @@ impl Planner<'_> {
         let families = r
             .report
             .as_ref()
-            .map(|rep| {
-                rep.families
-                    .iter()
-                    .zip(p.families())
-                    .map(|(f, info)| FamilyOut {
-                        name: f.name.clone(),
-                        rows: info.rows.len(),
-                        worst_violation: f.worst,
-                        min_slack: f.min_slack,
-                    })
-                    .collect()
-            })
+            .map(|rep| families_out(rep, p))
             .unwrap_or_default();
         let row = ProblemOut {
             name: name.to_string(),
@@ -286,17 +289,7 @@ impl Planner<'_> {
                 });
             }
             {
-                let families = rep
-                    .families
-                    .iter()
-                    .zip(full.families())
-                    .map(|(f, info)| FamilyOut {
-                        name: f.name.clone(),
-                        rows: info.rows.len(),
-                        worst_violation: f.worst,
-                        min_slack: f.min_slack,
-                    })
-                    .collect();
+                let families = families_out(&rep, &full);
                 let row = ProblemOut {
                     m: full.m(),
                     jacobian_nonzeros: full.jacobian_structure().0.len(),
