@@ -7,6 +7,7 @@
 //! | `slsqp` | [`Nlopt`] SLSQP | every problem (dense) | `nlopt` |
 //! | `mma`, `ccsaq` | [`Nlopt`] MMA / CCSAQ | no equality rows | `nlopt` |
 //! | `clarabel` | [`Clarabel`] | objective at most quadratic, every family linear | `clarabel` |
+//! | `sqp` | [`Sqp`], dense SQP with a dual active-set QP (pure Rust) | at most [`sqp::MAX_VARIABLES`] variables | always |
 //!
 //! All three features are on by default. A backend that is compiled out still exists: it is
 //! listed by [`all_solvers`], says how to enable it in [`Solver::available`], and its
@@ -29,6 +30,7 @@ mod observer;
 #[cfg_attr(not(any(has_ipopt, has_nlopt, feature = "clarabel")), allow(dead_code))]
 mod result;
 mod solver;
+pub mod sqp;
 pub mod status;
 pub mod working_set;
 
@@ -39,17 +41,26 @@ pub use nlopt::{Algorithm, Nlopt, NloptSettings, NloptSettingsBuilder};
 pub use observer::{Iterate, NoObserver, Observer, Recorder};
 pub use result::{SolveResult, BOUNDS};
 pub use solver::{Availability, SettingsError, Solver, SolverError, Start, Unsupported};
+pub use sqp::{Sqp, SqpSettings};
 pub use status::Status;
 pub use working_set::{solve_working_set, Restart, WorkingSetOptions, WorkingSetSolve};
 
 /// The names [`solver_by_name`] takes, in the order of [`all_solvers`] (then the extra NLopt
 /// algorithms).
-pub const SOLVER_NAMES: [&str; 6] = ["ipopt", "ipopt-lbfgs", "slsqp", "clarabel", "mma", "ccsaq"];
+pub const SOLVER_NAMES: [&str; 7] = [
+    "ipopt",
+    "ipopt-lbfgs",
+    "slsqp",
+    "clarabel",
+    "sqp",
+    "mma",
+    "ccsaq",
+];
 
 /// Every backend with default settings, available or not: Ipopt with exact and with
 /// limited-memory Hessians, NLopt SLSQP and Clarabel.
 pub fn all_solvers() -> Vec<Box<dyn Solver>> {
-    SOLVER_NAMES[..4]
+    SOLVER_NAMES[..5]
         .iter()
         .filter_map(|n| solver_by_name(n))
         .collect()
@@ -66,6 +77,7 @@ pub fn solver_by_name(name: &str) -> Option<Box<dyn Solver>> {
         "mma" => Box::new(Nlopt::new(Algorithm::Mma)),
         "ccsaq" => Box::new(Nlopt::new(Algorithm::Ccsaq)),
         "clarabel" => Box::new(Clarabel::default()),
+        "sqp" => Box::new(Sqp::default()),
         _ => return None,
     })
 }
@@ -81,17 +93,18 @@ mod tests {
             assert_eq!(s.name(), name);
         }
         assert!(solver_by_name("cplex").is_none());
-        assert_eq!(all_solvers().len(), 4);
+        assert_eq!(all_solvers().len(), 5);
     }
 
     #[test]
     fn availability_follows_the_features() {
         for s in all_solvers() {
-            const ON: [(&str, bool); 4] = [
+            const ON: [(&str, bool); 5] = [
                 ("ipopt", cfg!(feature = "ipopt")),
                 ("ipopt-lbfgs", cfg!(feature = "ipopt")),
                 ("slsqp", cfg!(feature = "nlopt")),
                 ("clarabel", cfg!(feature = "clarabel")),
+                ("sqp", true),
             ];
             let feature = ON.iter().any(|&(n, on)| n == s.name() && on);
             match s.available() {

@@ -1,7 +1,10 @@
 //! A solver built from a scenario's `[solver]` table (or the CLI's `--solver`).
 
 use crate::scenario::SolverSpec;
-use backends::{Algorithm, Clarabel, Hessian, Ipopt, IpoptSettings, Nlopt, NloptSettings, Solver};
+use backends::{
+    Algorithm, Clarabel, Hessian, Ipopt, IpoptSettings, Nlopt, NloptSettings, Solver, Sqp,
+    SqpSettings,
+};
 use thiserror::Error;
 
 /// A solver that cannot be set up as asked.
@@ -38,7 +41,7 @@ pub enum SetupError {
 /// Ipopt takes any Ipopt option by name (a TOML float is a numeric option, an integer an
 /// integer option, a string a string option); Ipopt itself rejects an unknown one when the
 /// solve starts, naming it. NLopt takes `xtol_rel`, `xtol_abs`, `ftol_rel`, `ftol_abs`,
-/// `maxeval`, `maxtime`; Clarabel none.
+/// `maxeval`, `maxtime`; SQP `tol`, `feasibility_tol`, `max_iter`; Clarabel none.
 pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Solver>, SetupError> {
     let name = name.unwrap_or(&spec.name);
     let opt_err = |option: &str, message: &str| SetupError::Option {
@@ -117,6 +120,30 @@ pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Sol
                 return Err(opt_err(k, "Clarabel takes no options here"));
             }
             Ok(Box::new(Clarabel::default()))
+        }
+        "sqp" => {
+            let mut st = SqpSettings::default();
+            for (k, v) in &spec.options {
+                match k.as_str() {
+                    "tol" => st.tol = num(k, v)?,
+                    "feasibility_tol" => st.feasibility_tol = num(k, v)?,
+                    "max_iter" => match v {
+                        toml::Value::Integer(i) if *i > 0 => st.max_iter = *i as usize,
+                        _ => return Err(opt_err(k, "expects a positive integer")),
+                    },
+                    _ => {
+                        return Err(opt_err(
+                            k,
+                            "not an SQP setting (tol, feasibility_tol, max_iter)",
+                        ))
+                    }
+                }
+            }
+            st.validate().map_err(|e| SetupError::Settings {
+                solver: name.to_string(),
+                message: e.to_string(),
+            })?;
+            Ok(Box::new(Sqp::new(st)))
         }
         other => Err(SetupError::UnknownSolver {
             name: other.to_string(),

@@ -8,7 +8,7 @@
 pub struct KnownFailure {
     /// The problem (`hs002`, ...).
     pub problem: &'static str,
-    /// The solver (`ipopt`, `ipopt-lbfgs`, `slsqp`, `clarabel`).
+    /// The solver (`ipopt`, `ipopt-lbfgs`, `slsqp`, `clarabel`, `sqp`).
     pub solver: &'static str,
     /// The status it ends with ([`backends::Status::short`]).
     pub status: &'static str,
@@ -42,6 +42,14 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
     KnownFailure {
         problem: "hs002",
         solver: "slsqp",
+        status: "optimal",
+        f: 4.941229317989,
+        violation: 0.0,
+        reason: "converges to the other local minimum (-1.2210262, 1.5), like Ipopt",
+    },
+    KnownFailure {
+        problem: "hs002",
+        solver: "sqp",
         status: "optimal",
         f: 4.941229317989,
         violation: 0.0,

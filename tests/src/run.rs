@@ -1,6 +1,6 @@
 //! Running the catalogue on the backends with the suite's settings, and the suite's criteria.
 
-use backends::{Clarabel, ClarabelSettings, Solver};
+use backends::{Clarabel, ClarabelSettings, Solver, Sqp, SqpSettings};
 use backends::{
     Hessian, Ipopt, IpoptSettings, Nlopt, NloptSettings, NoObserver, SolverError, Start, Status,
 };
@@ -13,7 +13,7 @@ pub const F_TOL: f64 = 1e-6;
 /// The bound on the model's recomputed violation (constraints and bounds).
 pub const FEAS_TOL: f64 = 1e-6;
 /// The backends the suite runs, in the order of [`backends::all_solvers`].
-pub const SOLVERS: [&str; 4] = ["ipopt", "ipopt-lbfgs", "slsqp", "clarabel"];
+pub const SOLVERS: [&str; 5] = ["ipopt", "ipopt-lbfgs", "slsqp", "clarabel", "sqp"];
 
 /// `|f - f*| / max(1, |f*|)`.
 pub fn f_error(f: f64, f_star: f64) -> f64 {
@@ -22,7 +22,8 @@ pub fn f_error(f: f64, f_star: f64) -> f64 {
 
 /// The backend `name` with the suite's settings: tolerances tighter than the defaults, so that
 /// the solvers that can meet [`F_TOL`] do (Ipopt `tol` 1e-10; SLSQP `ftol_rel` 1e-14,
-/// `xtol_rel` 1e-10; Clarabel gap and feasibility tolerances 1e-10). `None` for a name outside
+/// `xtol_rel` 1e-10; Clarabel gap and feasibility tolerances 1e-10; SQP `tol` 1e-10). `None` for a
+/// name outside
 /// [`SOLVERS`].
 pub fn suite_solver(name: &str) -> Option<Box<dyn Solver>> {
     let ipopt = |hessian| IpoptSettings {
@@ -43,6 +44,10 @@ pub fn suite_solver(name: &str) -> Option<Box<dyn Solver>> {
             tol_gap_rel: 1e-10,
             tol_feas: 1e-10,
             ..ClarabelSettings::default()
+        })),
+        "sqp" => Box::new(Sqp::new(SqpSettings {
+            tol: 1e-10,
+            ..SqpSettings::default()
         })),
         _ => return None,
     })

@@ -26,7 +26,7 @@ enum Command {
     Plan {
         /// The scenario file (TOML).
         scenario: PathBuf,
-        /// Solver, overriding the scenario's: ipopt, ipopt-lbfgs, slsqp.
+        /// Solver, overriding the scenario's: ipopt, ipopt-lbfgs, slsqp, sqp.
         #[arg(long)]
         solver: Option<String>,
         /// Output folder for plan.json and the plots.

@@ -1,7 +1,7 @@
 //! One module per catalogue problem, one test per check and per (problem, solver) pair.
 
 /// For each problem: `transcription`, `derivatives`, `declared_classes`, and one test per
-/// backend (`ipopt`, `ipopt_lbfgs`, `slsqp`, `clarabel`); plus a test that the list covers the
+/// backend (`ipopt`, `ipopt_lbfgs`, `slsqp`, `clarabel`, `sqp`); plus a test that the list covers the
 /// whole catalogue.
 macro_rules! hs_suite {
     ($($p:ident),* $(,)?) => {
@@ -42,6 +42,11 @@ macro_rules! hs_suite {
                 #[test]
                 fn clarabel() {
                     checks::solve_on(stringify!($p), "clarabel");
+                }
+
+                #[test]
+                fn sqp() {
+                    checks::solve_on(stringify!($p), "sqp");
                 }
             }
         )*
