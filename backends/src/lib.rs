@@ -24,6 +24,7 @@
 pub mod clarabel;
 mod compare;
 pub mod ipopt;
+pub mod multistart;
 pub mod nlopt;
 mod observer;
 // Unused only in a build with no backend at all.
@@ -37,6 +38,7 @@ pub mod working_set;
 pub use crate::clarabel::{Clarabel, ClarabelSettings};
 pub use compare::{compare, Comparison, ComparisonRow};
 pub use ipopt::{Hessian, Ipopt, IpoptSettings, IpoptSettingsBuilder, MuStrategy, OptionValue};
+pub use multistart::{solve_multistart, MultiStartOptions, MultiStartSolve, StartOutcome};
 pub use nlopt::{Algorithm, Nlopt, NloptSettings, NloptSettingsBuilder};
 pub use observer::{Iterate, NoObserver, Observer, Recorder};
 pub use result::{SolveResult, BOUNDS};

@@ -136,11 +136,19 @@ pub struct ProblemOut {
     pub time_eval_s: f64,
     /// Largest violation, recomputed by the model.
     pub max_violation: f64,
+    /// The model's KKT residual of the whole problem at the answer, with the solver's
+    /// multipliers (zeros for rows outside a working set); `null` where the solver gives no
+    /// multipliers (NLopt) or in plans written before it was recorded.
+    #[serde(default)]
+    pub kkt_residual: Option<f64>,
     /// Per family: name, rows, worst violation, smallest slack.
     pub families: Vec<FamilyOut>,
     /// With `working_set = true`: the solves and the rows of the last working set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub working_set: Option<WorkingSetOut>,
+    /// With several starts (bounce problems, `bounce_starts > 1`): how the answer was chosen.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<SearchOut>,
     /// Model evaluations of the solve, by kind (absent in plans written before they were
     /// recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -203,6 +211,19 @@ impl From<&nlp_core::EvalStats> for EvaluationsOut {
             hess: c(e.hess),
         }
     }
+}
+
+/// How a bounce problem's answer was chosen among several starts ([`ProblemOut::search`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SearchOut {
+    /// Starts solved (1 when the first start was verified at the objective's lower bound 0).
+    pub starts: usize,
+    /// The number of the chosen start (0: the problem's own start).
+    pub chosen: usize,
+    /// Whether the first start ended at the lower bound (no other start was needed).
+    pub at_lower_bound: bool,
+    /// Each start's objective at its answer, `null` where it was not a verified local optimum.
+    pub objectives: Vec<Option<f64>>,
 }
 
 /// How a problem solved by working sets went ([`ProblemOut::working_set`]).

@@ -36,11 +36,10 @@ pub struct PlannerSettings {
     pub limit_margin: f64,
     /// Extra clearance (mm) of the torso, table and other-arm rows of a bounce problem: its
     /// rows hold only at the samples, and between two samples a sphere can dip a little
-    /// (aros-facts.md: 0.03 mm into the table at N_T = 20; 0.04 mm seen here in movement 1).
-    /// 0.1 mm covers that at N_T = 20, as `bimanual check` verifies at ten times the
-    /// resolution. (1 mm made Ipopt end P3b of the toy-vehicle task 1e-6 outside a table row
-    /// with its default bound relaxation, or at a far worse optimum without it.) A choice of
-    /// this project.
+    /// (aros-facts.md: 0.03 mm into the table at N_T = 20). 0.5 mm covers that at N_T = 20 on
+    /// the toy-vehicle task, as `bimanual check` verifies at ten times the resolution: the
+    /// better P4b optimum that the multi-start SQP finds (issue 10) dips 0.38 mm into the
+    /// table between samples with the former 0.1 mm. A choice of this project.
     pub sample_margin: f64,
     /// Screening of the bounce problems (issue 6): solve with only the obstacle and other-arm
     /// pairs that come within [`SCREEN_DISTANCE`] of contact along the direct movement, check
@@ -53,6 +52,16 @@ pub struct PlannerSettings {
     /// nearly active at each answer added, until the answer satisfies every row. Off by
     /// default.
     pub working_set: bool,
+    /// Starts of each bounce problem ([`backends::solve_multistart`]): its own start and
+    /// `bounce_starts - 1` perturbed copies, the best verified local optimum kept. These
+    /// problems have several local optima, and which one a solver reaches from one start is
+    /// chaotic (BENCHMARKS.md). Every cost term is non-negative, so a first start verified at
+    /// objective 0 ends the search. Default 8; 1 solves from the problem's start only.
+    pub bounce_starts: usize,
+    /// Half-width of the perturbation of each variable of the other starts (rad; default 0.3:
+    /// on the toy-vehicle task it reaches every bounce optimum that Ipopt's path reaches, and
+    /// better ones, within 8 starts; see BENCHMARKS.md).
+    pub start_spread: f64,
 }
 
 /// Screening keeps a pair whose gap (a lower bound on the distance between the sphere and the
@@ -106,9 +115,11 @@ impl Default for PlannerSettings {
             obstacle_clearance: 5.0,
             target_clearance: vec![(0.8, 50.0)],
             limit_margin: 1f64.to_radians(),
-            sample_margin: 0.1,
+            sample_margin: 0.5,
             screening: false,
             working_set: false,
+            bounce_starts: 8,
+            start_spread: 0.3,
         }
     }
 }
@@ -139,6 +150,12 @@ impl PlannerSettings {
         }
         if !(self.sample_margin >= 0.0 && self.sample_margin < 100.0) {
             return Err(bad("sample_margin", self.sample_margin));
+        }
+        if self.bounce_starts == 0 || self.bounce_starts > 1000 {
+            return Err(bad("bounce_starts", self.bounce_starts as f64));
+        }
+        if !(self.start_spread >= 0.0 && self.start_spread <= std::f64::consts::PI) {
+            return Err(bad("start_spread", self.start_spread));
         }
         if !(self.limit_margin >= 0.0 && self.limit_margin < 0.2) {
             return Err(bad("limit_margin", self.limit_margin));

@@ -8,23 +8,46 @@ use std::fmt;
 /// Schema name of golden files.
 pub const GOLDEN_SCHEMA: &str = "bimanual-golden/1";
 
-/// The tolerances of a comparison: an optimum has moved when
-/// `|f - f_golden| > max(objective_abs, objective_rel * |f_golden|)`.
+/// The tolerances of a comparison (issue 10's rule). A problem regresses when its answer
+/// - is worse than the record: `f > f_golden + max(objective_abs, objective_rel |f_golden|)`;
+/// - is not feasible: the model's largest violation above `feasibility`;
+/// - is not a verified local optimum: the model's KKT residual of the whole problem above `kkt`
+///   (or unknown, for a solver without multipliers);
+/// - or changed status or size.
+///
+/// An objective better than the record by more than the tolerance is an improvement, to be
+/// recorded with `--update`; it is not a regression.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Tolerances {
     /// Relative tolerance on an optimum.
     pub objective_rel: f64,
     /// Absolute floor (for optima at or near zero).
     pub objective_abs: f64,
+    /// The largest violation an answer may have.
+    #[serde(default = "default_feasibility")]
+    pub feasibility: f64,
+    /// The largest KKT residual of a local optimum.
+    #[serde(default = "default_kkt")]
+    pub kkt: f64,
+}
+
+fn default_feasibility() -> f64 {
+    1e-6
+}
+
+fn default_kkt() -> f64 {
+    1e-6
 }
 
 impl Default for Tolerances {
     fn default() -> Self {
-        // Issue 6: no optimum may move by more than 1e-6 relative; 1e-9 absolute for the zero
-        // optima of bounce problems that need no bounce.
+        // Issue 10: no worse than 1e-6 relative (1e-9 absolute, for the zero optima of bounce
+        // problems that need no bounce), feasible to 1e-6, KKT residual at most 1e-6.
         Self {
             objective_rel: 1e-6,
             objective_abs: 1e-9,
+            feasibility: default_feasibility(),
+            kkt: default_kkt(),
         }
     }
 }
@@ -42,6 +65,12 @@ pub struct GoldenProblem {
     pub status: String,
     /// The optimum.
     pub objective: f64,
+    /// The model's largest violation at the recorded answer.
+    #[serde(default)]
+    pub max_violation: f64,
+    /// The model's KKT residual at the recorded answer, where known.
+    #[serde(default)]
+    pub kkt_residual: Option<f64>,
 }
 
 /// A golden file.
@@ -77,23 +106,65 @@ impl Golden {
                     m: p.m,
                     status: p.status.clone(),
                     objective: p.objective,
+                    max_violation: p.max_violation,
+                    kkt_residual: p.kkt_residual,
                 })
                 .collect(),
         }
     }
 }
 
+/// How one problem compares with its record.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Within the tolerance of the record, feasible, a verified local optimum.
+    Same,
+    /// Better than the record: to be recorded anew with `--update`.
+    Better,
+    /// A regression (see [`Tolerances`]).
+    Regressed,
+}
+
+/// One problem's line of a [`Regression`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegressionRow {
+    /// Problem name.
+    pub name: String,
+    /// The recorded optimum.
+    pub golden: f64,
+    /// The new objective.
+    pub now: f64,
+    /// The new answer's largest violation.
+    pub violation: f64,
+    /// The new answer's KKT residual, where known.
+    pub kkt: Option<f64>,
+    /// The verdict.
+    pub verdict: Verdict,
+}
+
+impl RegressionRow {
+    /// `(now - golden) / |golden|`, or `None` for a record at zero (below the absolute
+    /// tolerance), where a relative change means nothing.
+    pub fn relative_change(&self, abs_tol: f64) -> Option<f64> {
+        (self.golden.abs() > abs_tol).then(|| (self.now - self.golden) / self.golden.abs())
+    }
+}
+
 /// What moved between a golden record and a new plan.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Regression {
-    /// Per problem: name, golden objective, new objective, relative change, within tolerance.
-    pub rows: Vec<(String, f64, f64, f64, bool)>,
+    /// Per problem of the record.
+    pub rows: Vec<RegressionRow>,
     /// Every difference that is a regression, in words.
     pub failures: Vec<String>,
+    /// Every better optimum, in words (to record with `--update`).
+    pub improvements: Vec<String>,
+    /// The absolute tolerance, for printing relative changes.
+    abs_tol: f64,
 }
 
 impl Regression {
-    /// Whether nothing moved beyond the tolerances.
+    /// Whether nothing regressed (improvements are not regressions).
     pub fn passed(&self) -> bool {
         self.failures.is_empty()
     }
@@ -103,15 +174,30 @@ impl fmt::Display for Regression {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{:<8} {:>16} {:>16} {:>10}  ok",
-            "problem", "golden", "now", "rel.change"
+            "{:<8} {:>16} {:>16} {:>10} {:>9} {:>9}  verdict",
+            "problem", "golden", "now", "rel.change", "max_viol", "kkt"
         )?;
-        for (name, g, n, rel, ok) in &self.rows {
+        for r in &self.rows {
+            let rel = r
+                .relative_change(self.abs_tol)
+                .map_or_else(|| "-".to_string(), |v| format!("{v:.2e}"));
+            let kkt = r.kkt.map_or_else(|| "-".to_string(), |v| format!("{v:.1e}"));
             writeln!(
                 f,
-                "{name:<8} {g:>16.10} {n:>16.10} {rel:>10.2e}  {}",
-                if *ok { "yes" } else { "NO" }
+                "{:<8} {:>16.10} {:>16.10} {rel:>10} {:>9.1e} {kkt:>9}  {}",
+                r.name,
+                r.golden,
+                r.now,
+                r.violation,
+                match r.verdict {
+                    Verdict::Same => "same",
+                    Verdict::Better => "BETTER",
+                    Verdict::Regressed => "REGRESSED",
+                }
             )?;
+        }
+        for imp in &self.improvements {
+            writeln!(f, "improvement: {imp}")?;
         }
         for fail in &self.failures {
             writeln!(f, "regression: {fail}")?;
@@ -120,12 +206,13 @@ impl fmt::Display for Regression {
     }
 }
 
-/// Compares a new plan with a golden record.
+/// Compares a new plan with a golden record under the record's [`Tolerances`].
 pub fn compare(golden: &Golden, plan: &Plan) -> Regression {
     let now = Golden::of(plan, golden.tolerances.clone());
     let tol = &golden.tolerances;
     let mut rows = Vec::new();
     let mut failures = Vec::new();
+    let mut improvements = Vec::new();
     if golden.scenario != now.scenario {
         failures.push(format!(
             "scenario `{}` against a record of `{}`",
@@ -143,15 +230,35 @@ pub fn compare(golden: &Golden, plan: &Plan) -> Regression {
             failures.push(format!("{}: missing from the new plan", g.name));
             continue;
         };
-        let diff = (p.objective - g.objective).abs();
-        let ok = diff <= tol.objective_abs.max(tol.objective_rel * g.objective.abs());
-        let rel = diff / g.objective.abs().max(f64::MIN_POSITIVE);
-        rows.push((g.name.clone(), g.objective, p.objective, rel, ok));
-        if !ok {
+        let slack = tol.objective_abs.max(tol.objective_rel * g.objective.abs());
+        let before = failures.len();
+        if !(p.objective <= g.objective + slack) {
             failures.push(format!(
-                "{}: objective {} -> {} (change {:.3e}, tolerance {:.1e} relative, {:.1e} absolute)",
-                g.name, g.objective, p.objective, diff, tol.objective_rel, tol.objective_abs
+                "{}: objective {} -> {} (worse by {:.3e}; tolerance {:.1e} relative, {:.1e} absolute)",
+                g.name,
+                g.objective,
+                p.objective,
+                p.objective - g.objective,
+                tol.objective_rel,
+                tol.objective_abs
             ));
+        }
+        if !(p.max_violation <= tol.feasibility) {
+            failures.push(format!(
+                "{}: not feasible: largest violation {:.3e} > {:.1e}",
+                g.name, p.max_violation, tol.feasibility
+            ));
+        }
+        match p.kkt_residual {
+            Some(k) if k <= tol.kkt => {}
+            Some(k) => failures.push(format!(
+                "{}: not a verified local optimum: KKT residual {k:.3e} > {:.1e}",
+                g.name, tol.kkt
+            )),
+            None => failures.push(format!(
+                "{}: not a verified local optimum: the solver gave no multipliers",
+                g.name
+            )),
         }
         if (p.n, p.m) != (g.n, g.m) {
             failures.push(format!(
@@ -162,11 +269,38 @@ pub fn compare(golden: &Golden, plan: &Plan) -> Regression {
         if p.status != g.status {
             failures.push(format!("{}: status {} -> {}", g.name, g.status, p.status));
         }
+        let verdict = if failures.len() > before {
+            Verdict::Regressed
+        } else if p.objective < g.objective - slack {
+            improvements.push(format!(
+                "{}: objective {} -> {} (better by {:.3e}): record it with --update",
+                g.name,
+                g.objective,
+                p.objective,
+                g.objective - p.objective
+            ));
+            Verdict::Better
+        } else {
+            Verdict::Same
+        };
+        rows.push(RegressionRow {
+            name: g.name.clone(),
+            golden: g.objective,
+            now: p.objective,
+            violation: p.max_violation,
+            kkt: p.kkt_residual,
+            verdict,
+        });
     }
     for p in &now.problems {
         if !golden.problems.iter().any(|g| g.name == p.name) {
             failures.push(format!("{}: new problem, not in the record", p.name));
         }
     }
-    Regression { rows, failures }
+    Regression {
+        rows,
+        failures,
+        improvements,
+        abs_tol: tol.objective_abs,
+    }
 }

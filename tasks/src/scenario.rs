@@ -228,6 +228,8 @@ impl Scenario {
             sample_margin: s.sample_margin,
             screening: s.screening,
             working_set: s.working_set,
+            bounce_starts: s.bounce_starts,
+            start_spread: s.start_spread,
         };
         settings
             .validate()

@@ -3,8 +3,8 @@
 //! their hands, so that the scene changes along the sequence.
 
 use crate::plan::{
-    CarriedOut, EvaluationsOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SegmentOut,
-    SettingsOut, TargetOut, WorkingSetOut, SCHEMA,
+    CarriedOut, EvaluationsOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SearchOut,
+    SegmentOut, SettingsOut, TargetOut, WorkingSetOut, SCHEMA,
 };
 use crate::problems::{
     bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,
@@ -149,7 +149,31 @@ impl Planner<'_> {
         self.progress.start(name, p.n(), p.m());
         self.progress.problem(p);
         let mut working_set = None;
-        let r = if self.sc.settings.working_set {
+        let mut search = None;
+        let settings = &self.sc.settings;
+        let r = if kind == "bounce" && settings.bounce_starts > 1 && !settings.working_set {
+            let opts = backends::MultiStartOptions {
+                starts: settings.bounce_starts,
+                spread: settings.start_spread,
+                threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+                // Every cost term of the planner is non-negative (crate::costs).
+                lower_bound: Some(0.0),
+                ..backends::MultiStartOptions::default()
+            };
+            backends::solve_multistart(self.solver, p, &Start::of(p), &opts).map(|ms| {
+                search = Some(SearchOut {
+                    starts: ms.starts.len(),
+                    chosen: ms.chosen,
+                    at_lower_bound: ms.at_lower_bound,
+                    objectives: ms
+                        .starts
+                        .iter()
+                        .map(|s| s.verified.then_some(s.objective))
+                        .collect(),
+                });
+                ms.result
+            })
+        } else if settings.working_set {
             backends::solve_working_set(
                 self.solver,
                 p,
@@ -191,8 +215,10 @@ impl Planner<'_> {
             time_s: r.time_total.as_secs_f64(),
             time_eval_s: r.time_in_evaluations.as_secs_f64(),
             max_violation: r.max_violation(),
+            kkt_residual: r.kkt_residual(),
             families,
             working_set,
+            search,
             evaluations: Some((&r.evals).into()),
         };
         self.progress.done(&row);

@@ -36,6 +36,7 @@ impl Square {
     }
 
     /// `y = A x`.
+    #[cfg(test)]
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
         for i in 0..self.n {
             y[i] = (0..self.n).map(|j| self.at(i, j) * x[j]).sum();

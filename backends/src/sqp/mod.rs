@@ -535,9 +535,6 @@ impl<'a> Run<'a> {
                 inf_du: Some(stat),
                 restoration: step.xi > 0.0,
             };
-            if std::env::var_os("SQP_TRACE").is_some() {
-                eprintln!("it {it} f {:.10e} vmax {v_max:.2e} stat {stat:.2e} comp {comp:.2e} xi {:.2e} |d| {:.2e} nu {nu:.2e} act {}", pt.f, step.xi, step.d.iter().fold(0.0f64, |a, v| a.max(v.abs())), step.duals.rows.iter().filter(|v| **v != 0.0).count());
-            }
             if let ControlFlow::Break(()) = obs.iteration(&report) {
                 return self.outcome(
                     Status::Stopped,
@@ -557,7 +554,13 @@ impl<'a> Run<'a> {
                 && stat.max(comp) <= self.s.acceptable_tol * scale;
             acceptable_run = if acceptable { acceptable_run + 1 } else { 0 };
             if acceptable_run >= self.s.acceptable_iter {
-                return self.outcome(Status::Acceptable, "acceptable level", pt.x, Some(step.duals), it);
+                return self.outcome(
+                    Status::Acceptable,
+                    "acceptable level",
+                    pt.x,
+                    Some(step.duals),
+                    it,
+                );
             }
             if it >= self.s.max_iter {
                 return self.outcome(

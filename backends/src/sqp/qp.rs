@@ -42,8 +42,6 @@ pub(crate) struct Side {
 pub(crate) struct QpSolution {
     pub d: Vec<f64>,
     pub active: Vec<(Side, f64)>,
-    /// Constraint additions and drops made.
-    pub steps: usize,
 }
 
 /// Why a QP has no answer.
@@ -303,7 +301,7 @@ pub(crate) fn solve(
         .into_iter()
         .map(|(s, sign, u)| (s, if rows.is_equality(s) { sign * u } else { u }))
         .collect();
-    Ok(QpSolution { d, active, steps })
+    Ok(QpSolution { d, active })
 }
 
 /// Givens rotation `(c, s)` with `c a + s b = hypot(a, b)` and `-s a + c b = 0`.

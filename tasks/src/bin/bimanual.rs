@@ -41,6 +41,10 @@ enum Command {
         /// Solve every problem by working sets (overrides the scenario).
         #[arg(long)]
         working_set: bool,
+        /// Starts of each bounce problem, the best verified optimum kept (overrides the
+        /// scenario's `bounce_starts`; 1: the problem's own start only).
+        #[arg(long)]
+        starts: Option<usize>,
     },
     /// Every available backend on every problem of the scenario (the sequence follows the
     /// scenario's solver); one table.
@@ -102,6 +106,27 @@ impl Progress for Printer {
                 r.name, w.rows, r.m, w.rounds
             );
         }
+        if let Some(sr) = &r.search {
+            if sr.at_lower_bound {
+                eprintln!(
+                    "  {}: its own start is a verified optimum at the lower bound 0: no other start",
+                    r.name
+                );
+            } else {
+                let objs: Vec<String> = sr
+                    .objectives
+                    .iter()
+                    .map(|o| o.map_or("-".into(), |v| format!("{v:.6}")))
+                    .collect();
+                eprintln!(
+                    "  {}: {} starts, start {} chosen; objectives [{}]",
+                    r.name,
+                    sr.starts,
+                    sr.chosen,
+                    objs.join(", ")
+                );
+            }
+        }
         if self.timings {
             eprintln!(
                 "  {}: {} in {:.3} s ({:.3} s in evaluations, {:.3} s in the solver)",
@@ -153,6 +178,7 @@ fn run(cli: Cli) -> Result<()> {
             timings,
             screening,
             working_set,
+            starts,
         } => plan_cmd(
             &scenario,
             solver.as_deref(),
@@ -160,6 +186,7 @@ fn run(cli: Cli) -> Result<()> {
             timings,
             screening,
             working_set,
+            starts,
         ),
         Command::Compare { scenario } => {
             let sc = Scenario::from_file(&scenario)?;
@@ -238,10 +265,15 @@ fn plan_cmd(
     timings: bool,
     screening: bool,
     working_set: bool,
+    starts: Option<usize>,
 ) -> Result<()> {
     let mut sc = Scenario::from_file(path)?;
     sc.settings.screening |= screening;
     sc.settings.working_set |= working_set;
+    if let Some(k) = starts {
+        sc.settings.bounce_starts = k;
+        sc.settings.validate()?;
+    }
     let s = build_solver(&sc.solver, solver)?;
     if !s.available().is_available() {
         anyhow::bail!("solver `{}`: {}", s.name(), s.available());

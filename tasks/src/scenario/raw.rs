@@ -52,6 +52,8 @@ pub(super) struct RawSettings {
     pub(super) sample_margin: f64,
     pub(super) screening: bool,
     pub(super) working_set: bool,
+    pub(super) bounce_starts: usize,
+    pub(super) start_spread: f64,
     pub(super) costs_final: Vec<String>,
     pub(super) costs_bounce: Vec<String>,
 }
@@ -72,6 +74,8 @@ impl Default for RawSettings {
             sample_margin: d.sample_margin,
             screening: d.screening,
             working_set: d.working_set,
+            bounce_starts: d.bounce_starts,
+            start_spread: d.start_spread,
             costs_final: vec!["joint_displacement".into()],
             costs_bounce: vec!["joint_displacement".into()],
         }
@@ -97,7 +101,7 @@ impl Default for RawSolver {
 }
 
 pub(super) fn default_solver() -> String {
-    "ipopt".into()
+    "sqp".into()
 }
 
 #[derive(Debug, Deserialize)]
