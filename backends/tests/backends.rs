@@ -329,13 +329,14 @@ fn compare_prints_every_solver() {
     let all = backends::all_solvers();
     let refs: Vec<&dyn Solver> = all.iter().map(|b| b.as_ref()).collect();
     let table = compare(&p, &refs);
-    assert_eq!(table.rows.len(), 4);
+    assert_eq!(table.rows.len(), 5);
     let text = table.to_string();
     for name in [
         "ipopt",
         "ipopt-lbfgs",
         "slsqp",
         "clarabel",
+        "sqp",
         "objective",
         "KKT",
     ] {

@@ -45,9 +45,9 @@ fn main() -> anyhow::Result<()> {
     let solver = build_solver(&base.solver, None)?;
     let table_z = base.robot.table_height;
     println!(
-        "| N_T | extra obstacles | mode | M (full) | iterations | time_s (median of {reps}) | in evaluations |"
+        "| N_T | extra obstacles | mode | M (full) | starts | iterations (chosen start) | time_s (median of {reps}) | in evaluations |"
     );
-    println!("|---:|---:|:---:|---:|---:|---:|---:|");
+    println!("|---:|---:|:---:|---:|---:|---:|---:|---:|");
     let mut cases: Vec<(usize, usize)> = n_ts.iter().map(|&n| (n, 0)).collect();
     cases.extend(obstacles.iter().filter(|&&o| o > 0).map(|&o| (20, o)));
     for (n_t, extra) in cases {
@@ -71,7 +71,7 @@ fn main() -> anyhow::Result<()> {
                 cylinder: None,
             });
         }
-        let (mut t, mut te, mut its, mut m) = (Vec::new(), Vec::new(), 0, 0);
+        let (mut t, mut te, mut its, mut m, mut starts) = (Vec::new(), Vec::new(), 0, 0, 1);
         for _ in 0..reps {
             let p = plan(&sc, solver.as_ref(), &mut Quiet)?;
             let pb = p.movements[0]
@@ -83,9 +83,10 @@ fn main() -> anyhow::Result<()> {
             te.push(pb.time_eval_s);
             its = pb.iterations.unwrap_or(0);
             m = pb.m;
+            starts = pb.search.as_ref().map_or(1, |s| s.starts);
         }
         println!(
-            "| {n_t} | {extra} | {} | {m} | {its} | {:.3} | {:.3} |",
+            "| {n_t} | {extra} | {} | {m} | {starts} | {its} | {:.3} | {:.3} |",
             match (screening, working_set) {
                 (true, true) => "screening + working set",
                 (true, false) => "screening",

@@ -181,7 +181,9 @@ impl fmt::Display for Regression {
             let rel = r
                 .relative_change(self.abs_tol)
                 .map_or_else(|| "-".to_string(), |v| format!("{v:.2e}"));
-            let kkt = r.kkt.map_or_else(|| "-".to_string(), |v| format!("{v:.1e}"));
+            let kkt = r
+                .kkt
+                .map_or_else(|| "-".to_string(), |v| format!("{v:.1e}"));
             writeln!(
                 f,
                 "{:<8} {:>16.10} {:>16.10} {rel:>10} {:>9.1e} {kkt:>9}  {}",

@@ -48,7 +48,17 @@ fn working_set_answers_satisfy_every_row_of_the_whole_problems() {
             let e = r.evaluations.expect("evaluations");
             assert!(e.f.calls > 0 && e.g.calls > 0 && e.jac.calls > 0 && e.hess.calls > 0);
             let sum = e.f.time_s + e.grad.time_s + e.g.time_s + e.jac.time_s + e.hess.time_s;
-            assert!(sum <= r.time_s, "{}: {sum} > {}", r.name, r.time_s);
+            // Several starts on several threads add their evaluation times up.
+            let threads = match r.search {
+                Some(_) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                None => 1,
+            };
+            assert!(
+                sum <= r.time_s * threads as f64,
+                "{}: {sum} > {} x {threads}",
+                r.name,
+                r.time_s
+            );
             assert!(
                 (sum - r.time_eval_s).abs() <= 1e-6 + 1e-9 * r.time_eval_s,
                 "{}: {sum} vs {}",

@@ -80,10 +80,64 @@ fn optima_match_the_golden_file() {
     let r = compare(&golden, the_plan());
     assert!(r.passed(), "{r}");
     assert_eq!(r.rows.len(), 10);
-    // And the comparison itself notices a moved optimum.
-    let mut moved = golden.clone();
-    moved.problems[1].objective *= 1.0 + 1e-5;
-    assert!(!compare(&moved, the_plan()).passed());
+    // The rule of issue 10: a worse optimum regresses, a better one is an improvement.
+    let mut better_record = golden.clone();
+    better_record.problems[1].objective *= 1.0 - 1e-5;
+    let r = compare(&better_record, the_plan());
+    assert!(!r.passed(), "{r}");
+    assert!(r.failures[0].contains("worse"), "{r}");
+    let mut worse_record = golden.clone();
+    worse_record.problems[1].objective *= 1.0 + 1e-5;
+    let r = compare(&worse_record, the_plan());
+    assert!(r.passed(), "{r}");
+    assert_eq!(r.improvements.len(), 1, "{r}");
+    assert_eq!(r.rows[1].verdict, tasks::regress::Verdict::Better);
+    // Infeasible, not a verified local optimum, unknown multipliers, a changed status: each a
+    // regression even at the recorded objective.
+    type Tamper = fn(&mut tasks::plan::ProblemOut);
+    let cases: [(Tamper, &str); 4] = [
+        (|p| p.max_violation = 1e-4, "not feasible"),
+        (|p| p.kkt_residual = Some(1e-3), "KKT residual"),
+        (|p| p.kkt_residual = None, "no multipliers"),
+        (|p| p.status = "max-iterations".into(), "status"),
+    ];
+    for (tamper, what) in cases {
+        let mut plan = the_plan().clone();
+        tamper(&mut plan.movements[0].problems[1]);
+        let r = compare(&golden, &plan);
+        assert!(!r.passed(), "{what}: {r}");
+        assert!(r.failures.iter().any(|f| f.contains(what)), "{what}: {r}");
+        assert_eq!(r.rows[1].verdict, tasks::regress::Verdict::Regressed);
+    }
+}
+
+#[test]
+fn bounce_problems_are_verified_optima_from_several_starts() {
+    for r in the_plan().movements.iter().flat_map(|m| &m.problems) {
+        let kkt = r
+            .kkt_residual
+            .expect("the default solver gives multipliers");
+        assert!(kkt <= 1e-6, "{}: KKT residual {kkt}", r.name);
+        if r.kind == "bounce" {
+            let s = r.search.as_ref().expect("bounce problems are searched");
+            // A zero optimum ends the search at the first start; otherwise every start ran.
+            if s.at_lower_bound {
+                assert_eq!((s.starts, s.chosen), (1, 0), "{}", r.name);
+                assert!(r.objective <= 1e-12, "{}", r.name);
+            } else {
+                assert_eq!(s.starts, 8, "{}", r.name);
+                let best = s
+                    .objectives
+                    .iter()
+                    .flatten()
+                    .fold(f64::INFINITY, |a, &b| a.min(b));
+                assert_eq!(s.objectives[s.chosen], Some(best), "{}", r.name);
+                assert_eq!(r.objective, best, "{}", r.name);
+            }
+        } else {
+            assert!(r.search.is_none(), "{}", r.name);
+        }
+    }
 }
 
 #[test]
