@@ -234,7 +234,7 @@ pub fn compare(golden: &Golden, plan: &Plan) -> Regression {
         };
         let slack = tol.objective_abs.max(tol.objective_rel * g.objective.abs());
         let before = failures.len();
-        if !(p.objective <= g.objective + slack) {
+        if p.objective > g.objective + slack || p.objective.is_nan() {
             failures.push(format!(
                 "{}: objective {} -> {} (worse by {:.3e}; tolerance {:.1e} relative, {:.1e} absolute)",
                 g.name,
@@ -245,7 +245,7 @@ pub fn compare(golden: &Golden, plan: &Plan) -> Regression {
                 tol.objective_abs
             ));
         }
-        if !(p.max_violation <= tol.feasibility) {
+        if p.max_violation > tol.feasibility || p.max_violation.is_nan() {
             failures.push(format!(
                 "{}: not feasible: largest violation {:.3e} > {:.1e}",
                 g.name, p.max_violation, tol.feasibility
