@@ -10,7 +10,7 @@
 //!    (exact, by the model's dual numbers). Where it is not positive definite, its eigenvalues
 //!    are replaced by their absolute values, floored at `1e-8 max(1, |H|)`.
 //! 2. Solve the QP `min 1/2 d^T B d + grad f^T d` subject to the rows and bounds linearised at
-//!    `x_k`, by the dual active-set method of Goldfarb and Idnani ([`qp`]): it adds only the
+//!    `x_k`, by the dual active-set method of Goldfarb and Idnani (`sqp/qp.rs`): it adds only the
 //!    rows it needs, so thousands of inactive rows cost one pass each. Where the linearisation
 //!    is inconsistent, the elastic QP of Powell (as in Kraft's SLSQP) relaxes the violated rows
 //!    by a fraction `xi` of their violation, with `1/2 rho xi^2` added to the objective.
