@@ -487,21 +487,12 @@ impl<'a> Run<'a> {
         let mut it = 0;
         let mut acceptable_run = 0;
         loop {
-            let sl = match self.slope(&mut pt) {
-                Ok(s) => s,
-                Err(e) => {
-                    self.note(e);
-                    return self.outcome(
-                        Status::NumericalTrouble,
-                        "evaluation failed",
-                        pt.x,
-                        Some(duals),
-                        it,
-                    );
-                }
+            let derivatives = match self.slope(&mut pt) {
+                Ok(sl) => self.hessian(&pt.x, &duals).map(|b| (sl, b)),
+                Err(e) => Err(e),
             };
-            let b = match self.hessian(&pt.x, &duals) {
-                Ok(b) => b,
+            let (sl, b) = match derivatives {
+                Ok(v) => v,
                 Err(e) => {
                     self.note(e);
                     return self.outcome(
