@@ -167,8 +167,16 @@ pub(crate) fn solve(
             let sl = rows.slack(s, 1.0, adp);
             (s, if sl > 0.0 { -1.0 } else { 1.0 })
         } else {
+            // A row whose sides are farther than |a_i| |d| from 0 cannot be violated at d
+            // (Cauchy-Schwarz): most of a problem's rows, skipped without a product.
+            let dnorm = dot(&d, &d).sqrt();
             for (i, v) in ad.iter_mut().enumerate() {
-                *v = dot(&rows.a[i * n..(i + 1) * n], &d);
+                let reach = row_norm[i] * dnorm;
+                *v = if rows.lo[i] < -reach && rows.hi[i] > reach {
+                    0.0
+                } else {
+                    dot(&rows.a[i * n..(i + 1) * n], &d)
+                };
             }
             let scale = 1.0 + d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let mut worst: Option<(Side, f64)> = None;
