@@ -7,7 +7,9 @@
 //!   [`POSITION_TOLERANCE`] mm of `x_tar` and `x7` within [`ORIENTATION_TOLERANCE_DEG`] degrees
 //!   of `z_tar`;
 //! * no collision, [`PENETRATION_TOLERANCE`] mm allowed: every sphere of the moving arm and of
-//!   what it carries (frame 7 applied to `carried.local_centres`) against the torso (exact
+//!   what it carries, and at every sample also of the idle arm and what it holds (at rest at
+//!   `idle_posture`; against the torso, the table and the scene, but an object it has just
+//!   `placed`), (frame 7 applied to `carried.local_centres`) against the torso (exact
 //!   distance to the elliptic cylinder's boundary in the xy-plane, minus the radius), the table
 //!   (`z - r - h_table`, with the plan's `table_height`), every object of `movement.scene`
 //!   ([`robot_model::Ellipsoid::exact_clearance`]) and the idle arm's spheres at `idle_posture`
@@ -59,6 +61,94 @@ pub fn torso_clearance(torso: &Torso, p: [f64; 3], radius: f64) -> f64 {
     // works on the ellipse of the cross-section only.
     let y = [p[0] - torso.centre[0], p[1] - torso.centre[1], 0.0];
     point_ellipsoid([sx, sy, 1e12], y).signed_distance - radius
+}
+
+/// A sphere of a body at rest (an arm's or a held object's): its name, centre and radius (mm).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedSphere {
+    /// e.g. `right.f1_tip` or `magenta_column#3`.
+    pub name: String,
+    /// Centre in W (mm).
+    pub centre: [f64; 3],
+    /// Radius (mm).
+    pub radius: f64,
+}
+
+/// A penetration found by [`deepest_penetration`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Penetration {
+    /// The sphere.
+    pub sphere: String,
+    /// `the torso`, `the table top`, ``object `x` `` or ``sphere `left.wrist` ``.
+    pub obstacle: String,
+    /// Depth (mm), positive.
+    pub depth: f64,
+}
+
+/// The spheres of `arm` at `q` (named `side.sphere`), then those of the objects it holds
+/// (`object#k`, frame 7 applied to their local centres).
+pub fn rest_spheres(
+    model: &robot_model::ArmModel,
+    q: &[f64; N_JOINTS],
+    held: &[(String, Vec<[f64; 3]>, f64)],
+) -> Vec<NamedSphere> {
+    let side = model.arm.key();
+    let pose = model.forward(q);
+    let mut out: Vec<NamedSphere> = (0..robot_model::N_SPHERES)
+        .map(|k| NamedSphere {
+            name: format!("{side}.{}", SPHERE_NAMES[k]),
+            centre: pose.spheres[k],
+            radius: pose.radii[k],
+        })
+        .collect();
+    for (name, local, radius) in held {
+        for (i, p) in local.iter().enumerate() {
+            out.push(NamedSphere {
+                name: format!("{name}#{}", i + 1),
+                centre: pose.frames[7].apply_f64(*p),
+                radius: *radius,
+            });
+        }
+    }
+    out
+}
+
+/// The deepest penetration beyond [`PENETRATION_TOLERANCE`] of `spheres` into the torso, the
+/// table top at `table`, the `objects` (exact sphere-ellipsoid clearance) and the `others`
+/// (sphere against sphere); `None` when they are free of collision.
+pub fn deepest_penetration(
+    torso: &Torso,
+    table: f64,
+    spheres: &[NamedSphere],
+    objects: &[(String, robot_model::Ellipsoid)],
+    others: &[NamedSphere],
+) -> Option<Penetration> {
+    let mut worst: Option<Penetration> = None;
+    let mut see = |sphere: &str, obstacle: String, c: f64| {
+        if c < -PENETRATION_TOLERANCE && worst.as_ref().is_none_or(|w| -c > w.depth) {
+            worst = Some(Penetration {
+                sphere: sphere.to_string(),
+                obstacle,
+                depth: -c,
+            });
+        }
+    };
+    for s in spheres {
+        let (p, r) = (s.centre, s.radius);
+        see(&s.name, "the torso".into(), torso_clearance(torso, p, r));
+        see(&s.name, "the table top".into(), p[2] - r - table);
+        for (name, e) in objects {
+            see(&s.name, format!("object `{name}`"), e.exact_clearance(p, r));
+        }
+        for o in others {
+            let d = (0..3)
+                .map(|i| (p[i] - o.centre[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            see(&s.name, format!("sphere `{}`", o.name), d - r - o.radius);
+        }
+    }
+    worst
 }
 
 /// What a violation is about.
@@ -298,6 +388,23 @@ fn check_movement(
         .iter()
         .map(|(name, e, r)| (name, e.prepared(), r.as_deref()))
         .collect();
+    // The idle arm and what it holds against the torso, the table and the scene (issue 12,
+    // item 1): at rest, so the same pairs at every sample; an object it has just placed
+    // touches its fingers.
+    let mut idle_pairs: Vec<(String, String, f64)> = Vec::new();
+    for (name, p, r, _) in &idle {
+        idle_pairs.push((
+            name.clone(),
+            "torso".into(),
+            torso_clearance(&robot.torso, *p, *r),
+        ));
+        idle_pairs.push((name.clone(), "table".into(), p[2] - r - table));
+        for (oname, e, reason) in &scene {
+            if reason.as_deref() != Some("placed") {
+                idle_pairs.push((name.clone(), (*oname).clone(), e.exact_clearance(*p, *r)));
+            }
+        }
+    }
     let t0 = mov.segs[0].t_start;
     let mut best: Option<MinClearance> = None;
     let mut samples = 0;
@@ -335,6 +442,9 @@ fn check_movement(
                     rec.record(t, ViolationKind::Collision, what, -c);
                 }
             };
+            for (sphere, obstacle, c) in &idle_pairs {
+                pair(sphere, obstacle, *c);
+            }
             for (name, p, r, is_carried) in arm_spheres(model, &q, mov.carried.as_ref()) {
                 pair(&name, "torso", torso_clearance(&robot.torso, p, r));
                 pair(&name, "table", p[2] - r - table);

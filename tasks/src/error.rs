@@ -105,6 +105,23 @@ pub enum PlanError {
         /// What is wrong.
         message: String,
     },
+    /// An arm at rest (the idle arm, or the moving arm at its start) collides with the torso, the
+    /// table, an object or the other arm before the movement is solved.
+    #[error("movement {movement} (`{name}`): the {arm} arm at rest at its start: sphere `{sphere}` is {depth:.3} mm inside {obstacle}")]
+    RestCollision {
+        /// 1-based movement.
+        movement: usize,
+        /// Its name.
+        name: String,
+        /// The arm.
+        arm: &'static str,
+        /// The sphere.
+        sphere: String,
+        /// What it is inside.
+        obstacle: String,
+        /// How deep (mm).
+        depth: f64,
+    },
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] nlp_core::ModelError),

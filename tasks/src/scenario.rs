@@ -55,6 +55,13 @@ pub enum ScenarioError {
     },
 }
 
+fn arm_slot(arm: Arm) -> usize {
+    match arm {
+        Arm::Right => 0,
+        Arm::Left => 1,
+    }
+}
+
 /// A scene object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneObject {
@@ -301,8 +308,44 @@ impl Scenario {
         ] {
             if let Some(deg) = given {
                 let field = format!("start.{}_deg", arm.key());
-                start[slot] =
-                    start_posture(&robot, arm, deg, &objects).map_err(|m| invalid(field, m))?;
+                start[slot] = start_posture(&robot, arm, deg).map_err(|m| invalid(field, m))?;
+            }
+        }
+        // Both start postures, given or home, free of collision with the torso, the table, every
+        // object and the other arm (issue 12, item 2).
+        let obstacles: Vec<(String, Ellipsoid)> = objects
+            .iter()
+            .map(|o| (o.name.clone(), o.shape.clone()))
+            .collect();
+        let spheres = [Arm::Right, Arm::Left]
+            .map(|arm| crate::check::rest_spheres(robot.arm(arm), &start[arm_slot(arm)], &[]));
+        for (arm, given) in [
+            (Arm::Right, raw.start.right_deg.is_some()),
+            (Arm::Left, raw.start.left_deg.is_some()),
+        ] {
+            let k = arm_slot(arm);
+            if let Some(p) = crate::check::deepest_penetration(
+                &robot.torso,
+                robot.table_height,
+                &spheres[k],
+                &obstacles,
+                &spheres[1 - k],
+            ) {
+                let (field, posture) = if given {
+                    (format!("start.{}_deg", arm.key()), "start posture")
+                } else {
+                    ("start".to_string(), "home posture (the default start)")
+                };
+                return Err(invalid(
+                    field,
+                    format!(
+                        "the {} arm's {posture}: sphere `{}` is {:.1} mm inside {}",
+                        arm.key(),
+                        p.sphere,
+                        p.depth,
+                        p.obstacle
+                    ),
+                ));
             }
         }
         Ok(Scenario {

@@ -37,6 +37,8 @@ struct Hold {
 struct ObjectState {
     object: SceneObject,
     holds: Vec<Hold>,
+    /// The arm that placed it, while that arm has not moved since (its fingers touch it).
+    placed_by: Option<Arm>,
 }
 
 /// The state of the world between movements.
@@ -496,6 +498,7 @@ pub fn plan(
             .map(|o| ObjectState {
                 object: o.clone(),
                 holds: Vec::new(),
+                placed_by: None,
             })
             .collect(),
     };
@@ -507,6 +510,7 @@ pub fn plan(
     };
     let mut movements = Vec::new();
     for (mi, mv) in sc.movements.iter().enumerate() {
+        planner.check_rest(&world, mi + 1, mv)?;
         let out = planner.movement(mi + 1, mv, &mut world)?;
         movements.push(out);
     }
@@ -536,6 +540,67 @@ pub fn plan(
 }
 
 impl Planner<'_> {
+    /// Refuses a world in which an arm at rest collides before movement `index` is solved
+    /// (issue 12, item 1): each arm at its posture, with what it holds, against the torso, the
+    /// table and every object nobody holds (but one the arm has just placed), and against the
+    /// other arm (objects both hands hold left out).
+    fn check_rest(&self, world: &World, index: usize, mv: &MovementSpec) -> Result<(), PlanError> {
+        let robot = &self.sc.robot;
+        let spheres = |arm: Arm, shared: bool| {
+            let held: Vec<(String, Vec<[f64; 3]>, f64)> = world
+                .held_by(arm)
+                .into_iter()
+                .filter(|&i| shared || world.objects[i].holds.len() < 2)
+                .filter_map(|i| {
+                    world.hold(i, arm).map(|h| {
+                        (
+                            world.objects[i].object.name.clone(),
+                            h.spheres.local_centres(),
+                            h.spheres.radius,
+                        )
+                    })
+                })
+                .collect();
+            crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &held)
+        };
+        for arm in [mv.arm, other(mv.arm)] {
+            let obstacles: Vec<_> = world
+                .objects
+                .iter()
+                .filter(|o| o.holds.is_empty() && o.placed_by != Some(arm))
+                .map(|o| (o.object.name.clone(), o.object.shape.clone()))
+                .collect();
+            let (torso, table) = (&robot.torso, robot.table_height);
+            let found = crate::check::deepest_penetration(
+                torso,
+                table,
+                &spheres(arm, true),
+                &obstacles,
+                &[],
+            )
+            .or_else(|| {
+                crate::check::deepest_penetration(
+                    torso,
+                    table,
+                    &spheres(arm, false),
+                    &[],
+                    &spheres(other(arm), false),
+                )
+            });
+            if let Some(p) = found {
+                return Err(PlanError::RestCollision {
+                    movement: index,
+                    name: mv.name.clone(),
+                    arm: arm.key(),
+                    sphere: p.sphere,
+                    obstacle: p.obstacle,
+                    depth: p.depth,
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn movement(
         &mut self,
         index: usize,
@@ -573,6 +638,17 @@ impl Planner<'_> {
                 .hold(i, other(arm))
                 .map(|h| carried_out(&world.objects[i].object.name, h))
         });
+        // An object the idle hand has just placed touches its fingers.
+        for o in &world.objects {
+            if o.placed_by == Some(other(arm)) {
+                exempt.push((o.object.name.clone(), "placed".into()));
+            }
+        }
+        for o in &mut world.objects {
+            if o.placed_by == Some(arm) {
+                o.placed_by = None;
+            }
+        }
         let object_name;
         match &mv.kind {
             MovementKind::ReachToGrasp { object, grip } => {
@@ -703,6 +779,7 @@ impl Planner<'_> {
                 let placed = &mut world.objects[oi];
                 placed.object.shape.centre = *to;
                 placed.holds.clear();
+                placed.placed_by = Some(arm);
                 world.posture[slot(arm)] = theta2;
             }
             MovementKind::ReturnHome => {

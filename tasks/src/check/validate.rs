@@ -214,11 +214,11 @@ impl Mov {
         for (e, (name, reason)) in m.exempt.iter().enumerate() {
             if !matches!(
                 reason.as_str(),
-                "grasped" | "carried" | "support" | "released"
+                "grasped" | "carried" | "support" | "released" | "placed"
             ) {
                 return Err(bad(
                     format!("{f}.exempt[{e}]"),
-                    format!("has the reason `{reason}` of `{name}`, expected `grasped`, `carried`, `support` or `released`"),
+                    format!("has the reason `{reason}` of `{name}`, expected `grasped`, `carried`, `support`, `released` or `placed`"),
                 ));
             }
         }

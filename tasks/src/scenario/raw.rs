@@ -154,13 +154,12 @@ pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// A start posture in degrees: 11 finite values within the arm's limits, and collision-free
-/// (exact clearances of its spheres from the torso, the table and every object).
+/// A start posture in degrees: 11 finite values within the arm's limits (collisions are
+/// checked by [`super::Scenario::from_str_at`] for both arms, given or home).
 pub(super) fn start_posture(
     robot: &Robot,
     arm: Arm,
     deg: &[f64],
-    objects: &[SceneObject],
 ) -> Result<[f64; robot_model::N_JOINTS], String> {
     let n = robot_model::N_JOINTS;
     if deg.len() != n {
@@ -181,34 +180,6 @@ pub(super) fn start_posture(
             ));
         }
         q[j] = v;
-    }
-    let names = crate::kin::SPHERE_NAMES;
-    let radii = model.sphere_radii();
-    for (k, c) in model.sphere_centres(&q).iter().enumerate() {
-        let r = radii[k];
-        let torso = crate::check::torso_clearance(&robot.torso, *c, r);
-        if torso < 0.0 {
-            return Err(format!(
-                "sphere `{}` is {:.1} mm inside the torso",
-                names[k], -torso
-            ));
-        }
-        let table = c[2] - r - robot.table_height;
-        if table < 0.0 {
-            return Err(format!(
-                "sphere `{}` is {:.1} mm below the table top",
-                names[k], -table
-            ));
-        }
-        for o in objects {
-            let d = o.shape.exact_clearance(*c, r);
-            if d < 0.0 {
-                return Err(format!(
-                    "sphere `{}` is {:.1} mm inside object `{}`",
-                    names[k], -d, o.name
-                ));
-            }
-        }
     }
     Ok(q)
 }

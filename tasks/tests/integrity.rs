@@ -1,0 +1,343 @@
+//! Issue 12: plan integrity. Every arm at rest is checked, by the planner before solving and
+//! by `check` at every sample; every start posture is checked; the CLI loses no result.
+#![allow(clippy::unwrap_used)]
+
+use robot_model::{Arm, Robot};
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use tasks::scenario::{Scenario, ScenarioError};
+use tasks::sequence::{plan, Quiet};
+use tasks::PlanError;
+
+fn exe() -> &'static str {
+    env!("CARGO_BIN_EXE_bimanual")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tasks-integrity-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(exe()).args(args).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The palm point of `arm` at home.
+fn home_palm(arm: Arm) -> [f64; 3] {
+    let robot = Robot::aros();
+    let m = robot.arm(arm);
+    m.forward(&m.home()).frames[7].p
+}
+
+/// A one-movement scenario: the left hand reaches for a column at (725, 750); `extra` goes
+/// before the objects, `objects` after the column.
+fn one_reach(extra: &str, objects: &str) -> String {
+    format!(
+        r#"
+name = "one"
+{extra}
+[[objects]]
+name = "column"
+shape = "cylinder"
+centre = [725.0, 750.0]
+diameter = 90.0
+height = 340.0
+{objects}
+[[movements]]
+name = "reach"
+arm = "left"
+kind = "reach_to_grasp"
+object = "column"
+grip = {{ offset = -60.0, x7 = "down" }}
+"#
+    )
+}
+
+/// An ellipsoid of semi-axes 60 mm centred at `c`.
+fn blob(name: &str, c: [f64; 3]) -> String {
+    format!(
+        "[[objects]]\nname = \"{name}\"\nshape = \"ellipsoid\"\ncentre = [{}, {}, {}]\nsemi_axes = [60.0, 60.0, 60.0]\n",
+        c[0], c[1], c[2]
+    )
+}
+
+fn invalid(e: ScenarioError) -> (String, String) {
+    match e {
+        ScenarioError::Invalid { field, message, .. } => (field, message),
+        e => panic!("not an Invalid error: {e}"),
+    }
+}
+
+// Item 1: an object around the idle right hand at its home posture.
+#[test]
+fn an_object_around_the_idle_hand_is_refused_before_solving() {
+    let text = one_reach("", &blob("blob", home_palm(Arm::Right)));
+    let (field, message) = invalid(Scenario::from_str_at(&text, "idle.toml", None).unwrap_err());
+    assert_eq!(field, "start");
+    assert!(
+        message.starts_with("the right arm's home posture (the default start): sphere `right."),
+        "{message}"
+    );
+    assert!(message.contains("mm inside object `blob`"), "{message}");
+    // The CLI: exit 1 before any solve, the file and the field named, nothing written.
+    let d = scratch("idle");
+    let f = d.join("idle.toml");
+    std::fs::write(&f, &text).unwrap();
+    let out = d.join("out");
+    let o = run(&["plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("idle.toml: `start`"), "{err}");
+    assert!(!err.contains("solving"), "{err}");
+    assert!(!out.join("plan.json").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn the_planner_itself_refuses_an_arm_at_rest_in_collision() {
+    // A scenario changed after validation (as a library user may): the planner checks each arm
+    // at rest before each movement, naming the arm, the sphere, the object and the depth.
+    let mut sc = Scenario::from_str_at(&one_reach("", ""), "one.toml", None).unwrap();
+    let mut o = sc.objects[0].clone();
+    o.name = "blob".into();
+    o.cylinder = None;
+    o.shape = robot_model::Ellipsoid {
+        centre: home_palm(Arm::Right),
+        semi_axes: [60.0; 3],
+        euler: [0.0; 3],
+    };
+    sc.objects.push(o);
+    let s = backends::solver_by_name("sqp").unwrap();
+    match plan(&sc, s.as_ref(), &mut Quiet).unwrap_err() {
+        PlanError::RestCollision {
+            movement,
+            arm,
+            sphere,
+            obstacle,
+            depth,
+            ..
+        } => {
+            assert_eq!((movement, arm), (1, "right"));
+            assert!(sphere.starts_with("right."), "{sphere}");
+            assert_eq!(obstacle, "object `blob`");
+            assert!(depth > 10.0, "{depth}");
+        }
+        e => panic!("{e}"),
+    }
+}
+
+// Item 2: the default start posture is checked, and every start against the other arm.
+#[test]
+fn the_default_home_posture_is_checked_against_the_objects() {
+    let text = one_reach("", &blob("on_the_hand", home_palm(Arm::Left)));
+    let (field, message) = invalid(Scenario::from_str_at(&text, "t.toml", None).unwrap_err());
+    assert_eq!(field, "start");
+    assert!(
+        message.starts_with("the left arm's home posture (the default start): sphere `left."),
+        "{message}"
+    );
+    assert!(message.contains("inside object `on_the_hand`"), "{message}");
+}
+
+/// Postures of the two arms within their limits, each free of the torso and the table, whose
+/// palms meet in front of the torso: found on a grid of the first four joints.
+fn postures_with_the_hands_together() -> (Vec<f64>, Vec<f64>) {
+    let robot = Robot::aros();
+    let mid = robot.torso.centre[1];
+    let near_midplane = |arm: Arm| {
+        let m = robot.arm(arm);
+        let (lo, hi) = (m.lower(), m.upper());
+        let mut found = Vec::new();
+        for t in 0..20usize.pow(4) {
+            let mut q = m.home();
+            for j in 0..4 {
+                let step = (t / 20usize.pow(j as u32)) % 20;
+                q[j] = lo[j] + (hi[j] - lo[j]) * step as f64 / 19.0;
+            }
+            let palm = m.forward(&q).frames[7].p;
+            if (palm[1] - mid).abs() > 10.0 {
+                continue;
+            }
+            let s = tasks::check::rest_spheres(m, &q, &[]);
+            if tasks::check::deepest_penetration(&robot.torso, robot.table_height, &s, &[], &[])
+                .is_none()
+            {
+                found.push((q, palm));
+            }
+        }
+        found
+    };
+    let (right, left) = (near_midplane(Arm::Right), near_midplane(Arm::Left));
+    let deg = |q: &[f64; 11]| q.iter().map(|v| v.to_degrees()).collect::<Vec<f64>>();
+    for (qr, pr) in &right {
+        for (ql, pl) in &left {
+            let d = ((pr[0] - pl[0]).powi(2) + (pr[2] - pl[2]).powi(2)).sqrt();
+            if d < 15.0 {
+                return (deg(qr), deg(ql));
+            }
+        }
+    }
+    panic!("no such postures found");
+}
+
+#[test]
+fn an_explicit_start_inside_the_other_arm_is_refused() {
+    let (right, left) = postures_with_the_hands_together();
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let text = one_reach(
+        &format!(
+            "[start]\nright_deg = [{}]\nleft_deg = [{}]\n",
+            list(&right),
+            list(&left)
+        ),
+        "",
+    );
+    let (field, message) = invalid(Scenario::from_str_at(&text, "t.toml", None).unwrap_err());
+    // The right arm is checked first: its start, against the left arm.
+    assert_eq!(field, "start.right_deg", "{message}");
+    assert!(
+        message.contains("sphere `left.") && message.contains("sphere `right."),
+        "{message}"
+    );
+}
+
+// Item 1, the check: the idle arm is checked at every sample against the scene.
+#[test]
+fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
+    let d = scratch("check-idle");
+    let p = synthetic_plan();
+    let mut bad = p.clone();
+    bad.movements[0].scene.push(tasks::plan::ObjectOut {
+        name: "blob".into(),
+        centre: home_palm(Arm::Right),
+        semi_axes: [60.0; 3],
+        euler: [0.0; 3],
+    });
+    let report = tasks::check::check_plan(&bad, &Robot::aros()).unwrap();
+    let v = report
+        .violations
+        .iter()
+        .find(|v| v.what.contains("into `blob`"))
+        .unwrap_or_else(|| panic!("{report}"));
+    assert!(v.what.starts_with("sphere `right."), "{}", v.what);
+    assert_eq!(v.samples, report.movements[0].samples);
+    // The table top raised 2 m: the idle arm is under it (as is the moving one).
+    let mut under = p.clone();
+    under.table_height += 2000.0;
+    let f = d.join("under.json");
+    tasks::io::write_json_atomic(&f, &under).unwrap();
+    let o = run(&["check", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("sphere `right.") && out.contains("into `table`"),
+        "{out}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// The left arm from home to a nearby posture, the right arm idle at home, no objects (the
+/// plan of `tests/check.rs`).
+fn synthetic_plan() -> tasks::plan::Plan {
+    use tasks::plan::*;
+    let robot = Robot::aros();
+    let left = robot.arm(Arm::Left);
+    let theta0 = left.home().to_vec();
+    let mut thetaf = theta0.clone();
+    thetaf[0] -= 0.3;
+    thetaf[3] -= 0.3;
+    let qf: [f64; 11] = thetaf.clone().try_into().unwrap();
+    let pose = left.forward(&qf);
+    let x_tar = std::array::from_fn(|i| pose.palm()[i] + 100.0 * pose.z7()[i]);
+    let seg = SegmentOut {
+        t_start: 0.0,
+        td: 1.0,
+        tb: 0.5,
+        theta0,
+        thetaf,
+        thetab: None,
+        target: Some(TargetOut {
+            x_tar,
+            z_tar: pose.x7(),
+            d_ho: 100.0,
+        }),
+    };
+    let idle = robot.arm(Arm::Right).home().to_vec();
+    let mut m = MovementOut {
+        index: 1,
+        name: "reach".into(),
+        kind: "reach_to_grasp".into(),
+        arm: "left".into(),
+        object: None,
+        exempt: vec![],
+        scene: vec![],
+        carried: None,
+        idle_carried: None,
+        idle_posture: idle,
+        segments: vec![seg],
+        problems: vec![],
+        times: vec![],
+        right: vec![],
+        left: vec![],
+        hand_path: vec![],
+    };
+    fill_samples(&mut m, 20);
+    Plan {
+        schema: SCHEMA.into(),
+        scenario: "synthetic".into(),
+        robot: "builtin:aros".into(),
+        table_height: robot.table_height,
+        solver: "none".into(),
+        settings: SettingsOut {
+            td: 1.0,
+            tb: 0.5,
+            n_t: 20,
+            pose_mode: "equality".into(),
+            obstacle_clearance: 5.0,
+            target_clearance: vec![(0.8, 50.0)],
+            limit_margin: 0.0175,
+            sample_margin: 0.5,
+        },
+        scene: vec![],
+        movements: vec![m],
+    }
+}
+
+/// The samples of a one-segment movement as the planner writes them.
+fn fill_samples(m: &mut tasks::plan::MovementOut, n_t: usize) {
+    let robot = Robot::aros();
+    let arm = if m.arm == "left" {
+        Arm::Left
+    } else {
+        Arm::Right
+    };
+    let s = &m.segments[0];
+    let q0: [f64; 11] = s.theta0.clone().try_into().unwrap();
+    let qf: [f64; 11] = s.thetaf.clone().try_into().unwrap();
+    let qb: [f64; 11] = s.thetab.clone().map_or(q0, |b| b.try_into().unwrap());
+    let taus: Vec<f64> = (0..=n_t).map(|i| i as f64 / n_t as f64).collect();
+    let qs = tasks::trajectory::sample_postures(&q0, &qf, &qb, s.tb, &taus);
+    m.times = taus.iter().map(|t| s.t_start + t * s.td).collect();
+    m.hand_path = qs
+        .iter()
+        .map(|q| robot.arm(arm).forward(q).frames[7].p)
+        .collect();
+    let moving: Vec<Vec<f64>> = qs.iter().map(|q| q.to_vec()).collect();
+    let idle = vec![m.idle_posture.clone(); taus.len()];
+    (m.left, m.right) = if arm == Arm::Left {
+        (moving, idle)
+    } else {
+        (idle, moving)
+    };
+}
