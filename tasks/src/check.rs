@@ -46,6 +46,12 @@ pub const ORIENTATION_TOLERANCE_DEG: f64 = 2.0;
 pub const PENETRATION_TOLERANCE: f64 = 1e-6;
 /// A grasped object is exempt where the last segment's normalised time exceeds this.
 pub const GRASP_TAU: f64 = 0.8;
+/// Largest difference allowed between a recorded sample time and the segments' (s).
+pub const SAMPLE_TIME_TOLERANCE: f64 = 1e-9;
+/// Largest difference allowed between a recorded joint sample and the segments' (rad).
+pub const SAMPLE_JOINT_TOLERANCE: f64 = 1e-9;
+/// Largest distance allowed between a recorded `hand_path` point and the segments' (mm).
+pub const SAMPLE_HAND_TOLERANCE: f64 = 1e-6;
 
 mod validate;
 
@@ -162,14 +168,21 @@ pub enum ViolationKind {
     TargetOrientation,
     /// Two bodies overlapping; amount: the penetration depth (mm).
     Collision,
+    /// A recorded sample time differs from the segments'; amount: the difference (s).
+    SampleTime,
+    /// A recorded joint sample (`right`, `left`) differs from the segments'; amount (rad).
+    SampleJoint,
+    /// A recorded `hand_path` point differs from the segments'; amount: the distance (mm).
+    SampleHandPath,
 }
 
 impl ViolationKind {
     /// Unit of the amount.
     pub fn unit(self) -> &'static str {
         match self {
-            ViolationKind::JointLimit => "rad",
+            ViolationKind::JointLimit | ViolationKind::SampleJoint => "rad",
             ViolationKind::TargetOrientation => "deg",
+            ViolationKind::SampleTime => "s",
             _ => "mm",
         }
     }
@@ -298,12 +311,149 @@ pub fn check_plan(plan: &Plan, robot: &Robot) -> Result<CheckReport, MalformedPl
         movements: Vec::new(),
         violations: Vec::new(),
     };
-    for mov in &movs {
+    for (k, mov) in movs.iter().enumerate() {
         let (res, v) = check_movement(mov, robot, plan.table_height, n);
         report.movements.push(res);
         report.violations.extend(v);
+        report.violations.extend(check_samples(
+            k,
+            &plan.movements[k],
+            mov,
+            robot,
+            plan.settings.n_t,
+        )?);
     }
     Ok(report)
+}
+
+/// The recorded samples of movement `k` (`times`, `right`, `left`, `hand_path`) against the
+/// segments evaluated at the planner's resolution, as the planner writes them (issue 12,
+/// item 3): a sample count that differs is a [`MalformedPlan`]; values beyond
+/// [`SAMPLE_TIME_TOLERANCE`], [`SAMPLE_JOINT_TOLERANCE`], [`SAMPLE_HAND_TOLERANCE`] are
+/// violations naming the movement, the sample and the joint (the worst per array, with the
+/// number of samples that differ).
+fn check_samples(
+    k: usize,
+    m: &crate::plan::MovementOut,
+    mov: &Mov,
+    robot: &Robot,
+    n_t: usize,
+) -> Result<Vec<Violation>, MalformedPlan> {
+    let model = robot.arm(mov.arm);
+    let (mut times, mut postures) = (Vec::new(), Vec::new());
+    for (s, seg) in mov.segs.iter().enumerate() {
+        for i in (if s == 0 { 0 } else { 1 })..=n_t {
+            let tau = i as f64 / n_t as f64;
+            times.push(seg.t_start + tau * seg.td);
+            postures.push(seg.posture(tau));
+        }
+    }
+    let expected = times.len();
+    let f = format!("movements[{k}]");
+    let count = |field: &str, len: usize| {
+        if len == expected {
+            Ok(())
+        } else {
+            Err(MalformedPlan {
+                field: format!("{f}.{field}"),
+                problem: format!("has {len} samples, expected {expected} (from the segments)"),
+            })
+        }
+    };
+    count("times", m.times.len())?;
+    count("right", m.right.len())?;
+    count("left", m.left.len())?;
+    count("hand_path", m.hand_path.len())?;
+    let mut out = Vec::new();
+    // (sample, joint or axis, recorded, expected, difference) of the worst; samples that differ.
+    let mut push = |kind: ViolationKind,
+                    what: &dyn Fn(usize, usize, f64, f64) -> String,
+                    diffs: Vec<(usize, usize, f64, f64, f64)>,
+                    tol: f64| {
+        let bad: Vec<_> = diffs.into_iter().filter(|d| !(d.4 <= tol)).collect();
+        let mut per_sample: Vec<usize> = bad.iter().map(|d| d.0).collect();
+        per_sample.dedup();
+        if let Some(w) = bad
+            .iter()
+            .max_by(|a, b| a.4.partial_cmp(&b.4).unwrap_or(std::cmp::Ordering::Greater))
+        {
+            out.push(Violation {
+                movement: mov.index,
+                time: times[w.0] - times[0],
+                kind,
+                what: what(w.0, w.1, w.2, w.3),
+                amount: w.4,
+                samples: per_sample.len(),
+            });
+        }
+    };
+    let diffs: Vec<_> = (0..expected)
+        .map(|i| (i, 0, m.times[i], times[i], (m.times[i] - times[i]).abs()))
+        .collect();
+    push(
+        ViolationKind::SampleTime,
+        &|i, _, r, e| {
+            format!(
+                "{f}.times[{i}] is {r}, the segments give {e} (tolerance {SAMPLE_TIME_TOLERANCE} s)"
+            )
+        },
+        diffs,
+        SAMPLE_TIME_TOLERANCE,
+    );
+    for (side, arm, rows) in [
+        ("right", Arm::Right, &m.right),
+        ("left", Arm::Left, &m.left),
+    ] {
+        let mut diffs = Vec::new();
+        for (i, row) in rows.iter().enumerate() {
+            if row.len() != N_JOINTS {
+                return Err(MalformedPlan {
+                    field: format!("{f}.{side}[{i}]"),
+                    problem: format!("has {} values, expected {N_JOINTS}", row.len()),
+                });
+            }
+            let want = if arm == mov.arm {
+                postures[i]
+            } else {
+                mov.idle
+            };
+            for j in 0..N_JOINTS {
+                diffs.push((i, j, row[j], want[j], (row[j] - want[j]).abs()));
+            }
+        }
+        push(
+            ViolationKind::SampleJoint,
+            &|i, j, r, e| {
+                format!(
+                    "{f}.{side}[{i}][{j}] ({side} {}) is {r:.9} rad, the segments give {e:.9} \
+                     (tolerance {SAMPLE_JOINT_TOLERANCE} rad)",
+                    JOINT_NAMES[j]
+                )
+            },
+            diffs,
+            SAMPLE_JOINT_TOLERANCE,
+        );
+    }
+    let diffs: Vec<_> = (0..expected)
+        .map(|i| {
+            let h = model.forward(&postures[i]).frames[7].p;
+            let r = m.hand_path[i];
+            let d = (0..3).map(|a| (r[a] - h[a]).powi(2)).sum::<f64>().sqrt();
+            (i, 0, 0.0, 0.0, d)
+        })
+        .collect();
+    push(
+        ViolationKind::SampleHandPath,
+        &|i, _, _, _| {
+            format!(
+                "{f}.hand_path[{i}] is off the moving hand's palm point from the segments \
+                 (tolerance {SAMPLE_HAND_TOLERANCE} mm)"
+            )
+        },
+        diffs,
+        SAMPLE_HAND_TOLERANCE,
+    );
+    Ok(out)
 }
 
 fn check_joints(

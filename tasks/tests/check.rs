@@ -27,7 +27,7 @@ fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
     let pose = left.forward(&qf);
     let d_ho = 100.0;
     let x_tar = std::array::from_fn(|i| pose.palm()[i] + d_ho * pose.z7()[i]);
-    Plan {
+    let mut p = Plan {
         schema: SCHEMA.into(),
         scenario: "synthetic".into(),
         robot: "builtin:aros".into(),
@@ -74,7 +74,37 @@ fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
             left: vec![],
             hand_path: vec![],
         }],
-    }
+    };
+    fill_samples(&mut p.movements[0], 20);
+    p
+}
+
+/// The samples of a one-segment movement as the planner writes them (from the segment).
+fn fill_samples(m: &mut MovementOut, n_t: usize) {
+    let robot = Robot::aros();
+    let arm = if m.arm == "left" {
+        Arm::Left
+    } else {
+        Arm::Right
+    };
+    let s = &m.segments[0];
+    let q0: [f64; 11] = s.theta0.clone().try_into().unwrap();
+    let qf: [f64; 11] = s.thetaf.clone().try_into().unwrap();
+    let qb: [f64; 11] = s.thetab.clone().map_or(q0, |b| b.try_into().unwrap());
+    let taus: Vec<f64> = (0..=n_t).map(|i| i as f64 / n_t as f64).collect();
+    let qs = tasks::trajectory::sample_postures(&q0, &qf, &qb, s.tb, &taus);
+    m.times = taus.iter().map(|t| s.t_start + t * s.td).collect();
+    m.hand_path = qs
+        .iter()
+        .map(|q| robot.arm(arm).forward(q).frames[7].p)
+        .collect();
+    let moving: Vec<Vec<f64>> = qs.iter().map(|q| q.to_vec()).collect();
+    let idle = vec![m.idle_posture.clone(); taus.len()];
+    (m.left, m.right) = if arm == Arm::Left {
+        (moving, idle)
+    } else {
+        (idle, moving)
+    };
 }
 
 const GOOD: [f64; 4] = [-0.3, 0.0, 0.0, -0.3];

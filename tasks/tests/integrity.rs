@@ -5,6 +5,7 @@
 use robot_model::{Arm, Robot};
 use std::path::PathBuf;
 use std::process::{Command, Output};
+use tasks::check::ViolationKind;
 use tasks::scenario::{Scenario, ScenarioError};
 use tasks::sequence::{plan, Quiet};
 use tasks::PlanError;
@@ -340,4 +341,58 @@ fn fill_samples(m: &mut tasks::plan::MovementOut, n_t: usize) {
     } else {
         (idle, moving)
     };
+}
+
+// Item 3: the recorded samples are compared with the segments.
+#[test]
+fn recorded_samples_that_differ_from_the_segments_are_rejected() {
+    let robot = Robot::aros();
+    let good = synthetic_plan();
+    assert!(tasks::check::check_plan(&good, &robot).unwrap().passed());
+    // The idle right arm's theta_2 at sample 5 turned 1.5 rad down in the recorded samples
+    // only: the segments and the idle posture are unchanged.
+    let mut bad = good.clone();
+    bad.movements[0].right[5][1] -= 1.5;
+    bad.movements[0].times[7] += 1e-3;
+    bad.movements[0].hand_path[20][2] -= 340.0;
+    let report = tasks::check::check_plan(&bad, &robot).unwrap();
+    let find = |k: ViolationKind| {
+        report
+            .violations
+            .iter()
+            .find(|v| v.kind == k)
+            .unwrap_or_else(|| panic!("{report}"))
+    };
+    let v = find(ViolationKind::SampleJoint);
+    assert!(
+        v.what
+            .starts_with("movements[0].right[5][1] (right theta_2)"),
+        "{}",
+        v.what
+    );
+    assert!((v.amount - 1.5).abs() < 1e-12 && v.samples == 1, "{v:?}");
+    let v = find(ViolationKind::SampleTime);
+    assert!(v.what.starts_with("movements[0].times[7]"), "{}", v.what);
+    let v = find(ViolationKind::SampleHandPath);
+    assert!(
+        v.what.starts_with("movements[0].hand_path[20]"),
+        "{}",
+        v.what
+    );
+    assert!((v.amount - 340.0).abs() < 1e-9, "{v:?}");
+    assert_eq!(report.violations.len(), 3, "{report}");
+    // Through the CLI: exit 1, the sample named.
+    let d = scratch("samples");
+    let f = d.join("plan.json");
+    tasks::io::write_json_atomic(&f, &bad).unwrap();
+    let o = run(&["check", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("movements[0].right[5][1]"));
+    // A sample missing: malformed, naming the array.
+    let mut short = good.clone();
+    short.movements[0].left.pop();
+    let e = tasks::check::check_plan(&short, &robot).unwrap_err();
+    assert_eq!(e.field, "movements[0].left");
+    assert_eq!(e.problem, "has 20 samples, expected 21 (from the segments)");
+    std::fs::remove_dir_all(&d).unwrap();
 }
