@@ -174,6 +174,9 @@ pub enum ViolationKind {
     SampleJoint,
     /// A recorded `hand_path` point differs from the segments'; amount: the distance (mm).
     SampleHandPath,
+    /// The sequence does not hold together (continuity, holding, statuses, scenes); amount:
+    /// the difference where there is one (rad or mm, as the text says), else 0.
+    Sequence,
 }
 
 impl ViolationKind {
@@ -183,6 +186,7 @@ impl ViolationKind {
             ViolationKind::JointLimit | ViolationKind::SampleJoint => "rad",
             ViolationKind::TargetOrientation => "deg",
             ViolationKind::SampleTime => "s",
+            ViolationKind::Sequence => "",
             _ => "mm",
         }
     }
@@ -311,6 +315,9 @@ pub fn check_plan(plan: &Plan, robot: &Robot) -> Result<CheckReport, MalformedPl
         movements: Vec::new(),
         violations: Vec::new(),
     };
+    report
+        .violations
+        .extend(check_sequence(plan, &movs, robot)?);
     for (k, mov) in movs.iter().enumerate() {
         let (res, v) = check_movement(mov, robot, plan.table_height, n);
         report.movements.push(res);
@@ -453,6 +460,295 @@ fn check_samples(
         diffs,
         SAMPLE_HAND_TOLERANCE,
     );
+    Ok(out)
+}
+
+/// Statuses a solved problem may have.
+const SUCCESS: [&str; 3] = ["optimal", "acceptable", "feasible"];
+
+/// Largest difference (rad) between a posture where it must equal another: a movement's start
+/// and the arm's previous end, the idle posture and the other arm's last posture.
+pub const CONTINUITY_TOLERANCE: f64 = 1e-9;
+
+/// The sequence as a whole (issue 12, item 4): at least one movement, indices 1, 2, ... in
+/// order, every problem solved, each movement starting where that arm's previous one ended,
+/// the idle posture the other arm's last posture, segments one after another, objects carried
+/// only after they were grasped (with the same spheres) and never dropped, each movement's scene
+/// the plan's scene less what is held, a placed object where its hand left it.
+fn check_sequence(
+    plan: &Plan,
+    movs: &[Mov],
+    robot: &Robot,
+) -> Result<Vec<Violation>, MalformedPlan> {
+    if plan.movements.is_empty() {
+        return Err(MalformedPlan {
+            field: "movements".into(),
+            problem: "is empty: a plan has at least one movement".into(),
+        });
+    }
+    for (k, m) in plan.movements.iter().enumerate() {
+        if m.index != k + 1 {
+            return Err(MalformedPlan {
+                field: format!("movements[{k}].index"),
+                problem: format!(
+                    "is {}, expected {} (indices in order from 1)",
+                    m.index,
+                    k + 1
+                ),
+            });
+        }
+    }
+    let mut out = Vec::new();
+    let mut fault = |movement: usize, what: String, amount: f64| {
+        out.push(Violation {
+            movement,
+            time: 0.0,
+            kind: ViolationKind::Sequence,
+            what,
+            amount,
+            samples: 1,
+        })
+    };
+    let worst = |a: &[f64; N_JOINTS], b: &[f64; N_JOINTS]| {
+        (0..N_JOINTS)
+            .map(|j| (j, (a[j] - b[j]).abs()))
+            .fold((0, 0.0), |w, d| if !(d.1 <= w.1) { d } else { w })
+    };
+    let slot = |a: Arm| usize::from(a == Arm::Left);
+    let mut posture: [Option<([f64; N_JOINTS], usize)>; 2] = [None, None];
+    // Object -> arms holding it, with the spheres seen first (None until a movement carries it).
+    type Holds = Vec<(Arm, Option<Carried>)>;
+    let mut holds: std::collections::BTreeMap<String, Holds> = Default::default();
+    let mut placed: std::collections::BTreeMap<String, [f64; 3]> = Default::default();
+    let same_spheres = |a: &Carried, b: &Carried| {
+        a.local.len() == b.local.len()
+            && (a.radius - b.radius).abs() <= SAMPLE_HAND_TOLERANCE
+            && a.local
+                .iter()
+                .zip(&b.local)
+                .all(|(p, q)| (0..3).all(|i| (p[i] - q[i]).abs() <= SAMPLE_HAND_TOLERANCE))
+    };
+    for (k, (m, mov)) in plan.movements.iter().zip(movs).enumerate() {
+        let f = format!("movements[{k}]");
+        let (a, b) = (
+            mov.arm,
+            if mov.arm == Arm::Left {
+                Arm::Right
+            } else {
+                Arm::Left
+            },
+        );
+        let ix = mov.index;
+        for (p, r) in m.problems.iter().enumerate() {
+            if !SUCCESS.contains(&r.status.as_str()) {
+                fault(
+                    ix,
+                    format!(
+                        "{f}.problems[{p}] (`{}`) has status `{}`, not a success ({})",
+                        r.name,
+                        r.status,
+                        SUCCESS.join(", ")
+                    ),
+                    0.0,
+                );
+            }
+        }
+        // Continuity.
+        if let Some((q, j)) = posture[slot(a)] {
+            let (joint, d) = worst(&mov.segs[0].theta0, &q);
+            if !(d <= CONTINUITY_TOLERANCE) {
+                fault(
+                    ix,
+                    format!(
+                        "{f}.segments[0].theta0 is not where the {} arm's movement {} ended: {} differs by {d:.3e} rad",
+                        a.key(), j, JOINT_NAMES[joint]
+                    ),
+                    d,
+                );
+            }
+        }
+        match posture[slot(b)] {
+            Some((q, j)) => {
+                let (joint, d) = worst(&mov.idle, &q);
+                if !(d <= CONTINUITY_TOLERANCE) {
+                    fault(
+                        ix,
+                        format!(
+                            "{f}.idle_posture is not where the {} arm's movement {} ended: {} differs by {d:.3e} rad",
+                            b.key(), j, JOINT_NAMES[joint]
+                        ),
+                        d,
+                    );
+                }
+            }
+            None => posture[slot(b)] = Some((mov.idle, 0)),
+        }
+        if mov.segs[0].t_start != 0.0 {
+            fault(
+                ix,
+                format!(
+                    "{f}.segments[0].t_start is {}, expected 0",
+                    mov.segs[0].t_start
+                ),
+                0.0,
+            );
+        }
+        for s in 1..mov.segs.len() {
+            let (p, q) = (&mov.segs[s - 1], &mov.segs[s]);
+            let (joint, d) = worst(&q.theta0, &p.thetaf);
+            if !(d <= CONTINUITY_TOLERANCE) {
+                fault(
+                    ix,
+                    format!("{f}.segments[{s}].theta0 is not segment {}'s thetaf: {} differs by {d:.3e} rad", s - 1, JOINT_NAMES[joint]),
+                    d,
+                );
+            }
+            if !((q.t_start - (p.t_start + p.td)).abs() <= SAMPLE_TIME_TOLERANCE) {
+                fault(
+                    ix,
+                    format!(
+                        "{f}.segments[{s}].t_start is {}, expected the end of segment {}, {}",
+                        q.t_start,
+                        s - 1,
+                        p.t_start + p.td
+                    ),
+                    0.0,
+                );
+            }
+        }
+        // The scene: the plan's scene less what is held, placed objects where they were left.
+        let mut expected: Vec<(String, [f64; 3], [f64; 3], [f64; 3])> = Vec::new();
+        for o in &plan.scene {
+            if holds.get(&o.name).is_some_and(|h| !h.is_empty()) {
+                continue;
+            }
+            let centre = placed.get(&o.name).copied().unwrap_or(o.centre);
+            expected.push((o.name.clone(), centre, o.semi_axes, o.euler));
+        }
+        for (name, centre, semi, euler) in &expected {
+            match m.scene.iter().find(|o| &o.name == name) {
+                None => fault(
+                    ix,
+                    format!("{f}.scene lacks `{name}` (in the plan's scene, held by no hand)"),
+                    0.0,
+                ),
+                Some(o) => {
+                    let off = (0..3)
+                        .map(|i| (o.centre[i] - centre[i]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    let tol = if placed.contains_key(name) {
+                        POSITION_TOLERANCE
+                    } else {
+                        SAMPLE_HAND_TOLERANCE
+                    };
+                    if !(off <= tol) {
+                        fault(ix, format!("{f}.scene: `{name}` is {off:.3} mm from where the plan puts it (tolerance {tol} mm)"), off);
+                    }
+                    if (0..3).any(|i| {
+                        !((o.semi_axes[i] - semi[i]).abs() <= 1e-9
+                            && (o.euler[i] - euler[i]).abs() <= 1e-12)
+                    }) {
+                        fault(ix, format!("{f}.scene: `{name}` has other semi-axes or angles than in the plan's scene"), 0.0);
+                    }
+                }
+            }
+        }
+        for o in &m.scene {
+            if !expected.iter().any(|e| e.0 == o.name) {
+                let why = if plan.scene.iter().any(|s| s.name == o.name) {
+                    "held by a hand"
+                } else {
+                    "not in the plan's scene"
+                };
+                fault(ix, format!("{f}.scene has `{}`, {why}", o.name), 0.0);
+            }
+        }
+        // Holding: what each hand carries is what it grasped.
+        let held_by =
+            |holds: &std::collections::BTreeMap<String, Holds>, arm: Arm| -> Vec<String> {
+                holds
+                    .iter()
+                    .filter(|(_, h)| h.iter().any(|(x, _)| *x == arm))
+                    .map(|(n, _)| n.clone())
+                    .collect()
+            };
+        let releasing = m.kind == "return_home";
+        for (field, arm, carried) in [
+            ("carried", a, &mov.carried),
+            ("idle_carried", b, &mov.idle_carried),
+        ] {
+            let held = held_by(&holds, arm);
+            match carried {
+                Some(c) => match holds.get_mut(&c.name).and_then(|h| h.iter_mut().find(|(x, _)| *x == arm)) {
+                    None => fault(ix, format!("{f}.{field}: the {} hand carries `{}`, which it never grasped", arm.key(), c.name), 0.0),
+                    Some((_, seen)) => match seen {
+                        None => *seen = Some(c.clone()),
+                        Some(s) if !same_spheres(s, c) => fault(ix, format!("{f}.{field}: `{}` is not held as before (its spheres in the hand moved)", c.name), 0.0),
+                        Some(_) => {}
+                    },
+                },
+                None => {
+                    if let Some(name) = held.first() {
+                        if !(releasing && arm == a) {
+                            fault(ix, format!("{f}.{field} is empty, but the {} hand holds `{name}`", arm.key()), 0.0);
+                        }
+                    }
+                }
+            }
+        }
+        // What the movement does to the holdings.
+        let object = m.object.clone();
+        match m.kind.as_str() {
+            "reach_to_grasp" => match object {
+                Some(o) if plan.scene.iter().any(|s| s.name == o) => {
+                    let h = holds.entry(o.clone()).or_default();
+                    if h.iter().any(|(x, _)| *x == a) {
+                        fault(ix, format!("{f}: the {} hand grasps `{o}`, which it holds already", a.key()), 0.0);
+                    } else {
+                        h.push((a, None));
+                    }
+                }
+                Some(o) => fault(ix, format!("{f}.object `{o}` is not in the plan's scene"), 0.0),
+                None => fault(ix, format!("{f}.object is missing for a reach_to_grasp"), 0.0),
+            },
+            "transport" | "transport_place" => {
+                let held = held_by(&holds, a);
+                match &object {
+                    Some(o) if held.contains(o) => {}
+                    Some(o) => fault(ix, format!("{f}: the {} hand carries `{o}`, which it does not hold", a.key()), 0.0),
+                    None => fault(ix, format!("{f}.object is missing for a {}", m.kind), 0.0),
+                }
+                if m.kind == "transport_place" {
+                    if let (Some(o), Some(c)) = (&object, &mov.carried) {
+                        let last = mov.segs[mov.segs.len() - 1].posture(1.0);
+                        let f7 = robot.arm(a).forward(&last).frames[7];
+                        let n = c.local.len().max(1) as f64;
+                        let centre: [f64; 3] = std::array::from_fn(|i| {
+                            c.local.iter().map(|p| f7.apply_f64(*p)[i]).sum::<f64>() / n
+                        });
+                        placed.insert(o.clone(), centre);
+                        holds.remove(o);
+                    }
+                }
+            }
+            "return_home" => {
+                for o in held_by(&holds, a) {
+                    let h = holds.get_mut(&o).map(|h| {
+                        h.retain(|(x, _)| *x != a);
+                        h.len()
+                    });
+                    if h == Some(0) {
+                        fault(ix, format!("{f}: the {} hand lets go of `{o}`, which no other hand holds", a.key()), 0.0);
+                        holds.remove(&o);
+                    }
+                }
+            }
+            other => fault(ix, format!("{f}.kind `{other}` is not one of reach_to_grasp, transport, transport_place, return_home"), 0.0),
+        }
+        let end = mov.segs[mov.segs.len() - 1].thetaf;
+        posture[slot(a)] = Some((end, ix));
+    }
     Ok(out)
 }
 
@@ -721,6 +1017,10 @@ impl fmt::Display for CheckReport {
         }
         writeln!(f, "FAILED: {} violation(s)", self.violations.len())?;
         for v in &self.violations {
+            if v.kind == ViolationKind::Sequence {
+                writeln!(f, "  movement {}: Sequence: {}", v.movement, v.what)?;
+                continue;
+            }
             writeln!(
                 f,
                 "  movement {} at t = {:.4} s: {:?}: {} by {:.6} {} ({} samples)",

@@ -13,6 +13,7 @@ pub const SCHEMA: &str = "bimanual-plan/1";
 
 /// A whole plan.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Plan {
     /// Always [`SCHEMA`].
     pub schema: String,
@@ -34,6 +35,7 @@ pub struct Plan {
 
 /// Planner settings as written in the plan.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct SettingsOut {
     /// Duration of one (sub-)movement T_d (s).
     pub td: f64,
@@ -55,6 +57,7 @@ pub struct SettingsOut {
 
 /// A scene object: an ellipsoid.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct ObjectOut {
     /// Name.
     pub name: String,
@@ -68,6 +71,7 @@ pub struct ObjectOut {
 
 /// An object held in a hand during a movement: spheres fixed in the hand frame 7.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct CarriedOut {
     /// The object's name.
     pub object: String,
@@ -81,6 +85,7 @@ pub struct CarriedOut {
 
 /// A target pose of a final posture problem.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct TargetOut {
     /// Where the grasp point `H + d_HO z7` must be (mm).
     pub x_tar: [f64; 3],
@@ -92,6 +97,7 @@ pub struct TargetOut {
 
 /// One segment of a movement.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct SegmentOut {
     /// Start time within the movement (s).
     pub t_start: f64,
@@ -111,6 +117,7 @@ pub struct SegmentOut {
 
 /// One solved problem.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct ProblemOut {
     /// Name, e.g. `P1a`, `P4a_1`, `P4b`.
     pub name: String,
@@ -157,6 +164,7 @@ pub struct ProblemOut {
 
 /// Calls and time of one kind of model evaluation.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct CountOut {
     /// Calls.
     pub calls: u64,
@@ -167,6 +175,7 @@ pub struct CountOut {
 /// The model evaluations of a solve ([`ProblemOut::evaluations`]): objective, its gradient,
 /// the rows, the Jacobian (with or without the rows) and the Hessian of the Lagrangian.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct EvaluationsOut {
     /// Objective values.
     pub f: CountOut,
@@ -215,6 +224,7 @@ impl From<&nlp_core::EvalStats> for EvaluationsOut {
 
 /// How a bounce problem's answer was chosen among several starts ([`ProblemOut::search`]).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct SearchOut {
     /// Starts solved (1 when the first start was verified at the objective's lower bound 0).
     pub starts: usize,
@@ -228,6 +238,7 @@ pub struct SearchOut {
 
 /// How a problem solved by working sets went ([`ProblemOut::working_set`]).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
 pub struct WorkingSetOut {
     /// Solves (rounds), the fallback to the whole problem included.
     pub rounds: usize,
@@ -237,6 +248,7 @@ pub struct WorkingSetOut {
 
 /// A family's line in [`ProblemOut`].
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct FamilyOut {
     /// Family name.
     pub name: String,
@@ -250,6 +262,7 @@ pub struct FamilyOut {
 
 /// One movement of the sequence.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct MovementOut {
     /// 1-based position in the sequence.
     pub index: usize,

@@ -47,7 +47,7 @@ fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
         movements: vec![MovementOut {
             index: 1,
             name: "reach".into(),
-            kind: "reach_to_grasp".into(),
+            kind: "return_home".into(),
             arm: "left".into(),
             object: None,
             exempt: vec![],
@@ -158,6 +158,8 @@ fn an_obstacle_across_the_hand_path_is_rejected() {
         euler: [0.0; 3],
     };
     p.movements[0].scene.push(box_.clone());
+    // The plan's own scene has it too (check compares the two).
+    p.scene.push(box_.clone());
     let report = check_plan(&p, &robot).unwrap();
     println!("{report}");
     assert!(!report.passed());

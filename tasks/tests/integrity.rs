@@ -278,7 +278,7 @@ fn synthetic_plan() -> tasks::plan::Plan {
     let mut m = MovementOut {
         index: 1,
         name: "reach".into(),
-        kind: "reach_to_grasp".into(),
+        kind: "return_home".into(),
         arm: "left".into(),
         object: None,
         exempt: vec![],
@@ -394,5 +394,99 @@ fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     let e = tasks::check::check_plan(&short, &robot).unwrap_err();
     assert_eq!(e.field, "movements[0].left");
     assert_eq!(e.problem, "has 20 samples, expected 21 (from the segments)");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// The toy-vehicle plan, made once for this binary.
+fn toy_plan() -> &'static tasks::plan::Plan {
+    static PLAN: std::sync::OnceLock<tasks::plan::Plan> = std::sync::OnceLock::new();
+    PLAN.get_or_init(|| {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+        let sc = Scenario::from_file(root.join("scenarios/toy-vehicle.toml")).unwrap();
+        let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+        plan(&sc, s.as_ref(), &mut Quiet).unwrap()
+    })
+}
+
+fn sequence_faults(p: &tasks::plan::Plan) -> Vec<String> {
+    tasks::check::check_plan(p, &Robot::aros())
+        .unwrap()
+        .violations
+        .into_iter()
+        .filter(|v| v.kind == ViolationKind::Sequence)
+        .map(|v| v.what)
+        .collect()
+}
+
+// Item 4: the sequence as a whole.
+#[test]
+fn check_rejects_a_sequence_that_does_not_hold_together() {
+    let robot = Robot::aros();
+    let good = toy_plan();
+    assert!(sequence_faults(good).is_empty());
+    // No movement at all.
+    let mut none = good.clone();
+    none.movements.clear();
+    let e = tasks::check::check_plan(&none, &robot).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "movements is empty: a plan has at least one movement"
+    );
+    // Movements 2 and 3 deleted: the right hand carries a column it never grasped, the left
+    // arm jumps from its grasp posture to the hand-over posture.
+    let mut cut = good.clone();
+    cut.movements.drain(1..3);
+    for (k, m) in cut.movements.iter_mut().enumerate() {
+        m.index = k + 1;
+    }
+    let faults = sequence_faults(&cut);
+    let has = |s: &str| faults.iter().any(|f| f.contains(s));
+    assert!(
+        has("movements[1].segments[0].theta0 is not where the left arm's movement 1 ended"),
+        "{faults:#?}"
+    );
+    assert!(
+        has(
+            "movements[2].carried: the right hand carries `magenta_column`, which it never grasped"
+        ),
+        "{faults:#?}"
+    );
+    assert!(
+        has("movements[1]: the left hand lets go of `magenta_column`, which no other hand holds"),
+        "{faults:#?}"
+    );
+    // An infeasible problem.
+    let mut infeasible = good.clone();
+    infeasible.movements[0].problems[1].status = "infeasible".into();
+    assert_eq!(
+        sequence_faults(&infeasible),
+        ["movements[0].problems[1] (`P1b`) has status `infeasible`, not a success (optimal, acceptable, feasible)"]
+    );
+    // A movement's scene emptied.
+    let mut empty = good.clone();
+    empty.movements[2].scene.clear();
+    let faults = sequence_faults(&empty);
+    assert_eq!(faults.len(), 8, "{faults:#?}");
+    assert!(faults
+        .iter()
+        .all(|f| f.starts_with("movements[2].scene lacks `")));
+    // Duplicate indices.
+    let mut dup = good.clone();
+    dup.movements[1].index = 1;
+    let e = tasks::check::check_plan(&dup, &robot).unwrap_err();
+    assert_eq!(e.field, "movements[1].index");
+    // Through the CLI: exit 1 and the fault printed.
+    let d = scratch("sequence");
+    let f = d.join("plan.json");
+    tasks::io::write_json_atomic(&f, &cut).unwrap();
+    let o = run(&["check", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("which it never grasped"));
+    // An unknown field in a plan is rejected, naming it.
+    let mut v = serde_json::to_value(good).unwrap();
+    v["movements"][0]["colour"] = serde_json::json!("blue");
+    std::fs::write(&f, serde_json::to_string(&v).unwrap()).unwrap();
+    let e = tasks::io::read_plan(&f).unwrap_err().to_string();
+    assert!(e.contains("unknown field `colour`"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
