@@ -18,5 +18,6 @@ pub mod sequence;
 pub mod solver_setup;
 pub mod toy_vehicle;
 pub mod trajectory;
+pub mod view;
 
 pub use error::PlanError;

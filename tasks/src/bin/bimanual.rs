@@ -70,6 +70,19 @@ enum Command {
         /// The plan file (plan.json).
         plan: PathBuf,
     },
+    /// Write an interactive 3D view of a plan: one self-contained HTML file (three.js
+    /// inlined) that opens from disk in a browser.
+    View {
+        /// The plan file (plan.json).
+        plan: PathBuf,
+        /// The page to write (default: view.html beside the plan).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The plan's scenario file, for the objects' declared shapes (cylinders, boxes);
+        /// without it they are drawn as the plan's ellipsoids.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+    },
     /// List the solver backends and whether this build has them.
     Solvers,
 }
@@ -206,6 +219,20 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Check { plan } => check_cmd(&plan),
+        Command::View {
+            plan,
+            out,
+            scenario,
+        } => {
+            let p = tasks::io::read_plan(&plan)?;
+            let robot = tasks::view::plan_robot(&p)
+                .with_context(|| format!("robot file `{}` of the plan", p.robot))?;
+            let out = out.unwrap_or_else(|| tasks::view::default_output(&plan));
+            let name = plan.display().to_string();
+            tasks::view::write_view(&p, &robot, &name, scenario.as_deref(), &out)?;
+            println!("wrote {}", out.display());
+            Ok(())
+        }
         Command::Regress {
             scenario,
             golden,
@@ -321,6 +348,15 @@ fn plan_cmd(
     println!("wrote {}", file.display());
     let files = tasks::plots::write_plots(&p, &sc.robot, out).context("cannot write the plots")?;
     println!("wrote {} plots in {}", files.len(), out.display());
+    let view = out.join(tasks::view::VIEW_FILE);
+    tasks::view::write_view(
+        &p,
+        &sc.robot,
+        &file.display().to_string(),
+        Some(path),
+        &view,
+    )?;
+    println!("wrote {}", view.display());
     for h in tasks::humanlike::humanlike(&p, &sc.robot)? {
         println!("{h}");
     }
