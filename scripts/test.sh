@@ -3,4 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+bash scripts/setup-browser.sh   # headless chromium for the plan viewer's browser tests
 cargo test --workspace --locked "$@"
