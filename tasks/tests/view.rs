@@ -54,7 +54,7 @@ fn plan_scenario(name: &str, scenario: &Path) -> Planned {
     let plan_file = dir.join("plan.json");
     tasks::io::write_json_atomic(&plan_file, &p).unwrap();
     let page = dir.join("view.html");
-    let label = plan_file.display().to_string();
+    let label = format!("{name}/plan.json");
     tasks::view::write_view(&p, &sc.robot, &label, Some(scenario), &page).unwrap();
     Planned { plan: p, page }
 }
