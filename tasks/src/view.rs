@@ -633,6 +633,12 @@ pub fn view_data(
         path: plan_file.to_string(),
         source,
     };
+    if plan.movements.is_empty() {
+        return Err(malformed(bad(
+            "movements".into(),
+            "is empty: nothing to show",
+        )));
+    }
     let movs = parse_plan(plan).map_err(malformed)?;
     // Every object of the plan, in order of appearance, with the semi-axes of its ellipsoid.
     let mut objects: Vec<ObjectView> = Vec::new();

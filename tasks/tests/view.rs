@@ -295,7 +295,12 @@ fn view_writes_beside_the_plan_and_bad_input_names_the_file() {
     let mut bad = small().plan.clone();
     bad.movements[1].left[3].truncate(9);
     tasks::io::write_json_atomic(&malformed, &bad).unwrap();
+    let empty = dir.join("empty.json");
+    let mut none = small().plan.clone();
+    none.movements.clear();
+    tasks::io::write_json_atomic(&empty, &none).unwrap();
     for (file, says) in [
+        (&empty, "movements is empty"),
         (&missing, "cannot read plan file"),
         (&not_json, "line 1"),
         (&malformed, "movements[1].left[3] has 9 values, expected 11"),
