@@ -129,3 +129,103 @@ pub fn read_plan(path: impl AsRef<Path>) -> Result<Plan, PlanFileError> {
     }
     Ok(plan)
 }
+
+/// Prefix of the staging folder of an output set inside the output folder.
+pub const STAGING_PREFIX: &str = ".bimanual-staging.";
+
+/// Whether `name` is a file of the planner's output set (`plan.json`,
+/// `movement{k}_{kind}.svg`): the files a new set replaces or removes.
+pub fn is_output_file(name: &str) -> bool {
+    name == "plan.json"
+        || (name.starts_with("movement")
+            && name.ends_with(".svg")
+            && name["movement".len()..]
+                .split('_')
+                .next()
+                .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit())))
+}
+
+/// The output set of `plan` being written (issue 12, item 7): [`OutputSet::prepare`] makes
+/// the folder, removes what earlier runs left (staging folders and `.NAME.tmp.*` files) and
+/// proves it writable before any solve; every file of the set is written into a staging folder
+/// inside it; [`OutputSet::commit`] then removes the files of the previous set that the new one
+/// lacks and moves the new files in. A run that fails before the commit leaves the previous
+/// set untouched (the staging folder is removed when the set is dropped).
+#[derive(Debug)]
+pub struct OutputSet {
+    dir: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl OutputSet {
+    /// Makes `dir` (and its parents), cleans leftovers of earlier runs, and creates the staging
+    /// folder: an error here means the folder cannot take the output.
+    pub fn prepare(dir: impl AsRef<Path>) -> std::io::Result<Self> {
+        let dir = dir.as_ref().to_path_buf();
+        std::fs::create_dir_all(&dir)?;
+        for e in std::fs::read_dir(&dir)?.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let path = e.path();
+            if name.starts_with(STAGING_PREFIX) && path.is_dir() {
+                let _ = std::fs::remove_dir_all(&path);
+            } else if name.starts_with('.') && name.contains(".tmp.") && path.is_file() {
+                let _ = std::fs::remove_file(&path);
+            }
+        }
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let staging = dir.join(format!("{STAGING_PREFIX}{}.{n}", std::process::id()));
+        std::fs::create_dir(&staging)?;
+        // Creating a folder may succeed where writing a file does not (quota, full disk).
+        write_atomic(staging.join(".probe"), b"probe")?;
+        std::fs::remove_file(staging.join(".probe"))?;
+        Ok(Self {
+            dir,
+            staging,
+            committed: false,
+        })
+    }
+
+    /// Where the files of the set are written.
+    pub fn staging(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Replaces the previous set by the staged one: files of the previous set that the new one
+    /// lacks are removed, then each staged file is renamed into the folder. Returns the new
+    /// set's paths in the folder.
+    pub fn commit(mut self) -> std::io::Result<Vec<PathBuf>> {
+        let mut names: Vec<std::ffi::OsString> = std::fs::read_dir(&self.staging)?
+            .map(|e| e.map(|e| e.file_name()))
+            .collect::<Result<_, _>>()?;
+        names.sort();
+        for e in std::fs::read_dir(&self.dir)?.flatten() {
+            let name = e.file_name();
+            if is_output_file(&name.to_string_lossy()) && !names.contains(&name) {
+                std::fs::remove_file(e.path())?;
+            }
+        }
+        // plan.json last: a reader that finds the new plan finds its plots.
+        names.sort_by_key(|n| n == "plan.json");
+        let mut out = Vec::new();
+        for name in names {
+            let to = self.dir.join(&name);
+            std::fs::rename(self.staging.join(&name), &to)?;
+            out.push(to);
+        }
+        if let Ok(d) = std::fs::File::open(&self.dir) {
+            let _ = d.sync_all();
+        }
+        self.committed = true;
+        let _ = std::fs::remove_dir_all(&self.staging);
+        Ok(out)
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}

@@ -490,3 +490,137 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     assert!(e.contains("unknown field `colour`"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+fn files(d: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+// Item 6: a closed stdout: no panic, the files written, the command's own exit code.
+#[test]
+fn a_closed_stdout_loses_nothing_and_panics_nowhere() {
+    use std::process::Stdio;
+    let d = scratch("pipe");
+    let f = d.join("one.toml");
+    std::fs::write(&f, one_reach("", "")).unwrap();
+    let out = d.join("out");
+    let closed = |args: &[&str]| {
+        let mut c = Command::new(exe())
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(c.stdout.take());
+        c.wait_with_output().unwrap()
+    };
+    let o = closed(&["plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    let written = files(&out);
+    assert!(written.contains(&"plan.json".to_string()), "{written:?}");
+    assert!(
+        written.contains(&"movement1_joints.svg".to_string()),
+        "{written:?}"
+    );
+    let plan_file = out.join("plan.json");
+    let o = closed(&["check", plan_file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"));
+    let o = closed(&["solvers"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+// Item 7: the output folder is checked before solving; the output set is replaced whole.
+#[test]
+fn an_unwritable_output_folder_is_refused_before_solving() {
+    let d = scratch("out-file");
+    let f = d.join("one.toml");
+    std::fs::write(&f, one_reach("", "")).unwrap();
+    let file = d.join("a_file");
+    std::fs::write(&file, "not a folder").unwrap();
+    for out in [file.to_str().unwrap(), "/dev/null"] {
+        let o = run(&["plan", f.to_str().unwrap(), "--out", out]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("output folder `{out}` cannot be written")),
+            "{err}"
+        );
+        assert!(!err.contains("solving"), "{err}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a folder");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_new_output_set_replaces_the_old_one_whole() {
+    let d = scratch("out-set");
+    let f = d.join("one.toml");
+    std::fs::write(&f, one_reach("", "")).unwrap();
+    let out = d.join("out");
+    std::fs::create_dir_all(out.join(".bimanual-staging.1.0")).unwrap();
+    for (name, text) in [
+        ("plan.json", "old plan"),
+        ("movement1_joints.svg", "old"),
+        ("movement5_scene.svg", "stale"),
+        (".plan.json.tmp.1.0", "left by kill -9"),
+        ("notes.txt", "the user's"),
+    ] {
+        std::fs::write(out.join(name), text).unwrap();
+    }
+    // A plan that fails while solving leaves the previous set as it was.
+    let far = d.join("far.toml");
+    std::fs::write(
+        &far,
+        one_reach("", "").replace("[725.0, 750.0]", "[1500.0, 440.0]"),
+    )
+    .unwrap();
+    let o = run(&[
+        "plan",
+        far.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("plan.json")).unwrap(),
+        "old plan"
+    );
+    assert_eq!(
+        files(&out),
+        [
+            "movement1_joints.svg",
+            "movement5_scene.svg",
+            "notes.txt",
+            "plan.json"
+        ]
+    );
+    // A plan that succeeds replaces the set: the stale movement 5 plot is gone, the user's
+    // file is left alone.
+    let o = run(&["plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let left: Vec<String> = files(&out)
+        .into_iter()
+        .filter(|n| n != "view.html")
+        .collect();
+    assert_eq!(
+        left,
+        [
+            "movement1_hand_path.svg",
+            "movement1_joints.svg",
+            "movement1_scene.svg",
+            "movement1_velocity.svg",
+            "notes.txt",
+            "plan.json"
+        ]
+    );
+    assert!(tasks::io::read_plan(out.join("plan.json")).is_ok());
+    std::fs::remove_dir_all(&d).unwrap();
+}

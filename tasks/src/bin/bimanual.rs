@@ -10,6 +10,47 @@ use tasks::scenario::Scenario;
 use tasks::sequence::{plan, Progress};
 use tasks::solver_setup::build_solver;
 
+/// Output that never panics (issue 12, item 6): these shadow the standard macros in this file.
+/// A write to stdout or stderr that fails (a closed pipe: `bimanual plan ... | head -1`)
+/// stops further writes to that stream; the program goes on, its files written, and exits with
+/// its own exit code.
+macro_rules! println {
+    () => { say(false, format_args!("\n")) };
+    ($($t:tt)*) => { say(false, format_args!("{}\n", format_args!($($t)*))) };
+}
+macro_rules! print {
+    ($($t:tt)*) => { say(false, format_args!($($t)*)) };
+}
+macro_rules! eprintln {
+    ($($t:tt)*) => { say(true, format_args!("{}\n", format_args!($($t)*))) };
+}
+
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+static STDERR_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Writes to stdout (or stderr) unless an earlier write to it failed.
+fn say(stderr: bool, args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    use std::sync::atomic::Ordering;
+    let closed = if stderr {
+        &STDERR_CLOSED
+    } else {
+        &STDOUT_CLOSED
+    };
+    if closed.load(Ordering::Relaxed) {
+        return;
+    }
+    let ok = if stderr {
+        std::io::stderr().lock().write_fmt(args).is_ok()
+    } else {
+        let mut out = std::io::stdout().lock();
+        out.write_fmt(args).and_then(|()| out.flush()).is_ok()
+    };
+    if !ok {
+        closed.store(true, Ordering::Relaxed);
+    }
+}
+
 #[derive(Parser)]
 #[command(
     name = "bimanual",
@@ -305,7 +346,28 @@ fn plan_cmd(
     if !s.available().is_available() {
         anyhow::bail!("solver `{}`: {}", s.name(), s.available());
     }
+    // The output folder must take the output before anything is solved (issue 12, item 7).
+    let set = tasks::io::OutputSet::prepare(out)
+        .with_context(|| format!("output folder `{}` cannot be written", out.display()))?;
     let p = plan(&sc, s.as_ref(), &mut Printer { timings })?;
+    // Every file is written before anything is printed (issue 12, item 6); the whole set
+    // replaces the previous one, or nothing does.
+    let file = out.join("plan.json");
+    tasks::io::write_json_atomic(set.staging().join("plan.json"), &p)
+        .with_context(|| format!("cannot write {}", file.display()))?;
+    let files = tasks::plots::write_plots(&p, &sc.robot, set.staging())
+        .with_context(|| format!("cannot write the plots in {}", out.display()))?;
+    let human = tasks::humanlike::humanlike(&p, &sc.robot)?;
+    set.commit()
+        .with_context(|| format!("cannot move the output into {}", out.display()))?;
+    let view = out.join(tasks::view::VIEW_FILE);
+    tasks::view::write_view(
+        &p,
+        &sc.robot,
+        &file.display().to_string(),
+        Some(path),
+        &view,
+    )?;
     let st = &sc.settings;
     println!(
         "scenario {} with {}; N_T = {}, T_d = {} s, t_b = {}; pose rows: {}",
@@ -341,23 +403,10 @@ fn plan_cmd(
             );
         }
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let file = out.join("plan.json");
-    tasks::io::write_json_atomic(&file, &p)
-        .with_context(|| format!("cannot write {}", file.display()))?;
     println!("wrote {}", file.display());
-    let files = tasks::plots::write_plots(&p, &sc.robot, out).context("cannot write the plots")?;
     println!("wrote {} plots in {}", files.len(), out.display());
-    let view = out.join(tasks::view::VIEW_FILE);
-    tasks::view::write_view(
-        &p,
-        &sc.robot,
-        &file.display().to_string(),
-        Some(path),
-        &view,
-    )?;
     println!("wrote {}", view.display());
-    for h in tasks::humanlike::humanlike(&p, &sc.robot)? {
+    for h in human {
         println!("{h}");
     }
     Ok(())
