@@ -14,7 +14,7 @@ pub enum PlanError {
         value: f64,
     },
     /// A cost term name that does not exist.
-    #[error("problem `{problem}`: unknown cost term `{cost}` (known: {})", crate::costs::COST_NAMES.join(", "))]
+    #[error("problem `{problem}`: unknown cost term `{cost}` (known: {})", crate::costs::names().join(", "))]
     UnknownCost {
         /// The name.
         cost: String,
@@ -30,6 +30,18 @@ pub enum PlanError {
         problem: String,
         /// Why.
         why: String,
+    },
+    /// A cost expression that cannot be evaluated in a problem.
+    #[error("{origin}, column {column}: in problem `{problem}`: {message}")]
+    CostExpr {
+        /// Where the term was written (file, table, name).
+        origin: String,
+        /// The problem.
+        problem: String,
+        /// 1-based column in the expression.
+        column: usize,
+        /// What is wrong.
+        message: String,
     },
     /// No cost term.
     #[error("problem `{problem}` has no cost term")]

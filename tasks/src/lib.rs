@@ -5,6 +5,7 @@
 pub mod check;
 pub mod costs;
 mod error;
+pub mod expr;
 pub mod families;
 pub mod humanlike;
 pub mod io;

@@ -150,6 +150,11 @@ pub struct ProblemOut {
     pub kkt_residual: Option<f64>,
     /// Per family: name, rows, worst violation, smallest slack.
     pub families: Vec<FamilyOut>,
+    /// Per term of the objective: its name and its value (weight included) at the answer,
+    /// from the model's report; they add up to `objective` (empty in plans written before
+    /// they were recorded).
+    #[serde(default)]
+    pub terms: Vec<TermOut>,
     /// With `working_set = true`: the solves and the rows of the last working set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub working_set: Option<WorkingSetOut>,
@@ -244,6 +249,15 @@ pub struct WorkingSetOut {
     pub rounds: usize,
     /// Rows of the last working set (of the problem's `m`).
     pub rows: usize,
+}
+
+/// A term's line in [`ProblemOut`].
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TermOut {
+    /// The term's name (the scenario's, spaces as `_`).
+    pub name: String,
+    /// Its weighted value at the answer.
+    pub value: f64,
 }
 
 /// A family's line in [`ProblemOut`].

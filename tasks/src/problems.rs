@@ -1,8 +1,9 @@
 //! The paper's problems written in the modelling language: the final posture problem Pa
 //! (eqs. 6 to 10) and the bounce posture problem Pb (eqs. 11 to 15).
 
-use crate::costs::{HandPathSegment, JointDisplacement, DEFAULT_WEIGHTS};
+use crate::costs::{add_terms, CostContext, CostUse};
 use crate::error::PlanError;
+use crate::expr::ProblemKind;
 use crate::families::{
     CollisionRows, ObstacleRows, OtherArmRows, PoseMode, PoseRows, TableRows, TargetRows,
     TorsoRows, TrajectoryJoints,
@@ -260,8 +261,8 @@ pub struct ArmSetting {
     pub obstacles: Vec<Obstacle>,
     /// The other arm.
     pub other: OtherArm,
-    /// Cost term names.
-    pub costs: Vec<String>,
+    /// Cost terms with their weights.
+    pub costs: Vec<CostUse>,
 }
 
 /// The target of a final posture problem.
@@ -395,59 +396,36 @@ fn add_collisions(
     Ok(())
 }
 
+/// Adds the scenario's cost terms (`setting.costs`) through the registry of
+/// [`crate::costs`]: no term is named here.
 fn add_costs(
     m: &mut Model,
     kin: &Arc<ArmKin>,
     setting: &ArmSetting,
     x: Sel,
     problem: &str,
-    n_t: Option<usize>,
+    start: &[f64],
+    thetaf: Option<&[f64; N_JOINTS]>,
+    settings: &PlannerSettings,
 ) -> Result<(), PlanError> {
-    if setting.costs.is_empty() {
-        return Err(PlanError::NoCost {
-            problem: problem.to_string(),
-        });
-    }
     let x0 = kin.vars_of(&setting.theta0);
-    for c in &setting.costs {
-        match c.as_str() {
-            "joint_displacement" | "weighted_joint_displacement" => {
-                let weights = if c == "joint_displacement" {
-                    vec![1.0; x0.len()]
-                } else {
-                    DEFAULT_WEIGHTS[..x0.len()].to_vec()
-                };
-                m.objective(
-                    c,
-                    JointDisplacement {
-                        x0: x0.clone(),
-                        weights,
-                    },
-                )
-                .reads(&[x])
-                .class(Class::Quadratic)
-                .add()?;
-            }
-            "hand_path" => {
-                let n_t = n_t.ok_or_else(|| PlanError::CostNotApplicable {
-                    cost: c.clone(),
-                    problem: problem.to_string(),
-                    why: "the hand's path exists only in a bounce posture problem".into(),
-                })?;
-                m.objective(c, HandPathSegment { kin: kin.clone() })
-                    .over(IndexSet::range("i", 1..=n_t))
-                    .reads(&[x])
-                    .add()?;
-            }
-            other => {
-                return Err(PlanError::UnknownCost {
-                    cost: other.to_string(),
-                    problem: problem.to_string(),
-                })
-            }
-        }
-    }
-    Ok(())
+    let ctx = CostContext {
+        problem,
+        kind: if thetaf.is_some() {
+            ProblemKind::Bounce
+        } else {
+            ProblemKind::Final
+        },
+        kin,
+        setting,
+        x,
+        x0: &x0,
+        start,
+        thetaf: thetaf.copied().unwrap_or(setting.theta0),
+        n_t: settings.n_t,
+        dt: settings.timing.td / settings.n_t as f64,
+    };
+    add_terms(m, &setting.costs, &ctx)
 }
 
 /// Pa: the final posture of the 7 arm joints that reaches `target`, free of collisions, closest
@@ -474,7 +452,16 @@ pub fn final_posture(
         .upper(&hi)
         .start(&start)
         .add()?;
-    add_costs(&mut m, &kin, setting, theta.all(), name, None)?;
+    add_costs(
+        &mut m,
+        &kin,
+        setting,
+        theta.all(),
+        name,
+        &start,
+        None,
+        settings,
+    )?;
     let pose = PoseRows {
         kin: kin.clone(),
         x_tar: target.x_tar,
@@ -655,7 +642,16 @@ pub fn bounce_posture_with(
         .upper(&hi)
         .start(&start)
         .add()?;
-    add_costs(&mut m, &kin, setting, theta.all(), name, Some(n_t))?;
+    add_costs(
+        &mut m,
+        &kin,
+        setting,
+        theta.all(),
+        name,
+        &start,
+        Some(thetaf),
+        settings,
+    )?;
     // Eq. (12): the joints along the trajectory within the limits (a linear family).
     let joints: Vec<usize> = if free_hand {
         (0..N_JOINTS).collect()

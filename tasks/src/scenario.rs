@@ -2,6 +2,7 @@
 //! and the solver. The format is documented in the README; `scenarios/toy-vehicle.toml` is the
 //! paper's task.
 
+use crate::costs::CostUse;
 use crate::families::PoseMode;
 use crate::problems::PlannerSettings;
 use crate::trajectory::Timing;
@@ -160,10 +161,12 @@ pub struct Scenario {
     pub robot_source: String,
     /// Planner settings.
     pub settings: PlannerSettings,
-    /// Cost terms of the final posture problems.
-    pub costs_final: Vec<String>,
+    /// Cost terms of the final posture problems, with their weights.
+    pub costs_final: Vec<CostUse>,
     /// Cost terms of the bounce posture problems.
-    pub costs_bounce: Vec<String>,
+    pub costs_bounce: Vec<CostUse>,
+    /// `[parameters]`: the named constants of the cost expressions.
+    pub parameters: std::collections::BTreeMap<String, f64>,
     /// The solver.
     pub solver: SolverSpec,
     /// The scene at the start.
@@ -241,25 +244,6 @@ impl Scenario {
         settings
             .validate()
             .map_err(|e| invalid("settings".into(), e.to_string()))?;
-        for (field, costs) in [
-            ("costs_final", &s.costs_final),
-            ("costs_bounce", &s.costs_bounce),
-        ] {
-            if costs.is_empty() {
-                return Err(invalid(format!("settings.{field}"), "no cost term".into()));
-            }
-            for c in costs.iter() {
-                if !crate::costs::COST_NAMES.contains(&c.as_str()) {
-                    return Err(invalid(
-                        format!("settings.{field}"),
-                        format!(
-                            "unknown cost term `{c}` (known: {})",
-                            crate::costs::COST_NAMES.join(", ")
-                        ),
-                    ));
-                }
-            }
-        }
         if backends::solver_by_name(&raw.solver.name).is_none() {
             return Err(invalid(
                 "solver.name".into(),
@@ -286,6 +270,8 @@ impl Scenario {
                 ));
             }
         }
+        let (costs_final, costs_bounce) =
+            cost_terms(&raw, &robot, &objects, &settings, path).map_err(|(f, m)| invalid(f, m))?;
         let movements = raw
             .movements
             .iter()
@@ -355,8 +341,9 @@ impl Scenario {
             robot,
             robot_source,
             settings,
-            costs_final: s.costs_final.clone(),
-            costs_bounce: s.costs_bounce.clone(),
+            costs_final,
+            costs_bounce,
+            parameters: raw.parameters,
             solver: SolverSpec {
                 name: raw.solver.name,
                 options: raw.solver.options,
@@ -365,4 +352,44 @@ impl Scenario {
             movements,
         })
     }
+}
+
+/// The cost terms of both kinds of problem (`crate::costs::load`), errors as `(field, message)`.
+fn cost_terms(
+    raw: &RawScenario,
+    robot: &Robot,
+    objects: &[SceneObject],
+    settings: &PlannerSettings,
+    path: &str,
+) -> Result<(Vec<CostUse>, Vec<CostUse>), (String, String)> {
+    use crate::costs::load::{check_parameters, resolve, LoadEnv};
+    use crate::expr::ProblemKind;
+    check_parameters(&raw.parameters)?;
+    let env = LoadEnv {
+        path,
+        robot,
+        parameters: &raw.parameters,
+        objects: objects
+            .iter()
+            .map(|o| (o.name.clone(), o.shape.centre))
+            .collect(),
+        n_t: settings.n_t,
+        td: settings.timing.td,
+        tb: settings.timing.tb,
+    };
+    let s = &raw.settings;
+    Ok((
+        resolve(
+            &env,
+            ProblemKind::Final,
+            s.costs_final.as_deref(),
+            &raw.costs.final_terms,
+        )?,
+        resolve(
+            &env,
+            ProblemKind::Bounce,
+            s.costs_bounce.as_deref(),
+            &raw.costs.bounce,
+        )?,
+    ))
 }

@@ -140,6 +140,17 @@ fn families_out(rep: &nlp_core::PointReport, p: &Problem) -> Vec<FamilyOut> {
         .collect()
 }
 
+/// The plan's line per objective term from the model's report at a point.
+fn terms_out(rep: &nlp_core::PointReport) -> Vec<crate::plan::TermOut> {
+    rep.terms
+        .iter()
+        .map(|t| crate::plan::TermOut {
+            name: t.name.clone(),
+            value: t.value,
+        })
+        .collect()
+}
+
 impl Planner<'_> {
     /// Solves one problem; an unsolved problem is an error naming the worst family.
     fn solve(
@@ -158,8 +169,9 @@ impl Planner<'_> {
                 starts: settings.bounce_starts,
                 spread: settings.start_spread,
                 threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
-                // Every cost term of the planner is non-negative (crate::costs).
-                lower_bound: Some(0.0),
+                // 0 bounds the objective below only when every term is non-negative
+                // (built-ins, provably non-negative expressions: crate::costs).
+                lower_bound: crate::costs::all_nonnegative(&self.sc.costs_bounce).then_some(0.0),
                 ..backends::MultiStartOptions::default()
             };
             backends::solve_multistart(self.solver, p, &Start::of(p), &opts).map(|ms| {
@@ -219,6 +231,7 @@ impl Planner<'_> {
             max_violation: r.max_violation(),
             kkt_residual: r.kkt_residual(),
             families,
+            terms: r.report.as_ref().map(terms_out).unwrap_or_default(),
             working_set,
             search,
             evaluations: Some((&r.evals).into()),
@@ -327,6 +340,7 @@ impl Planner<'_> {
                     evaluations,
                     max_violation: rep.max_violation,
                     families,
+                    terms: terms_out(&rep),
                     ..row
                 };
                 return Ok((x, row));
@@ -336,7 +350,13 @@ impl Planner<'_> {
 
     /// The setting of the moving arm in `world`: obstacles (objects nobody holds, minus
     /// `skip`), the idle arm with what it holds (minus `skip`), what the moving arm holds.
-    fn setting(&self, world: &World, arm: Arm, skip: &[usize], costs: &[String]) -> ArmSetting {
+    fn setting(
+        &self,
+        world: &World,
+        arm: Arm,
+        skip: &[usize],
+        costs: &[crate::costs::CostUse],
+    ) -> ArmSetting {
         let robot = &self.sc.robot;
         let obstacles = world
             .objects

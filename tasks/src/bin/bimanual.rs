@@ -401,6 +401,12 @@ fn plan_cmd(
                 r.time_s,
                 r.max_violation
             );
+            // One line per term when the objective has several (issue 13).
+            if r.terms.len() > 1 {
+                for t in &r.terms {
+                    println!("  {:<24} {:>13.8}", t.name, t.value);
+                }
+            }
         }
     }
     println!("wrote {}", file.display());

@@ -23,6 +23,10 @@ pub(super) struct RawScenario {
     pub(super) movements: Vec<RawMovement>,
     #[serde(default)]
     pub(super) start: RawStart,
+    #[serde(default)]
+    pub(super) costs: crate::costs::load::RawCosts,
+    #[serde(default)]
+    pub(super) parameters: std::collections::BTreeMap<String, f64>,
 }
 
 /// Start postures in degrees (11 joints each); the home postures when absent.
@@ -54,8 +58,8 @@ pub(super) struct RawSettings {
     pub(super) working_set: bool,
     pub(super) bounce_starts: usize,
     pub(super) start_spread: f64,
-    pub(super) costs_final: Vec<String>,
-    pub(super) costs_bounce: Vec<String>,
+    pub(super) costs_final: Option<Vec<String>>,
+    pub(super) costs_bounce: Option<Vec<String>>,
 }
 
 impl Default for RawSettings {
@@ -76,8 +80,8 @@ impl Default for RawSettings {
             working_set: d.working_set,
             bounce_starts: d.bounce_starts,
             start_spread: d.start_spread,
-            costs_final: vec!["joint_displacement".into()],
-            costs_bounce: vec!["joint_displacement".into()],
+            costs_final: None,
+            costs_bounce: None,
         }
     }
 }
