@@ -265,7 +265,8 @@
 
   // ---------------------------------------------------------------- time
   var F = D.frames;
-  var view = { t: 0, playing: false, speed: 1, frame: 0, movement: 0 };
+  // played: the seconds of clock time spent playing (the time advances by speed times that).
+  var view = { t: 0, playing: false, speed: 1, frame: 0, movement: 0, played: 0 };
   var show = { spheres: true, ellipsoids: false, paths: true, ghosts: true, targets: true };
 
   // The last frame at or before t (at a boundary between movements: the later movement's
@@ -393,6 +394,7 @@
       movement: mv.index,
       playing: view.playing,
       speed: view.speed,
+      played: view.played,
       show: show,
       moving_arm: { arm: mv.arm, colour: COLOURS.moving, palm: moving.chain[7] },
       idle_colour: COLOURS.idle,
@@ -424,23 +426,32 @@
     view.t = Math.max(0, Math.min(D.duration, t));
     redraw();
   }
+  // One animation loop at a time: a loop ends when a newer one starts or playing stops.
+  var loop = 0;
   function setPlaying(p) {
     view.playing = p && D.duration > 0;
     $("play").textContent = view.playing ? "Pause" : "Play";
-    if (view.playing) { last = null; requestAnimationFrame(tick); }
+    loop++;
+    if (view.playing) {
+      last = null;
+      var mine = loop;
+      requestAnimationFrame(function (now) { tick(now, mine); });
+    }
     publish();
   }
   var last = null;
-  function tick(now) {
-    if (!view.playing) return;
+  function tick(now, mine) {
+    if (!view.playing || mine !== loop) return;
     if (last !== null) {
-      var t = view.t + (now - last) / 1000 * view.speed;
+      var dt = (now - last) / 1000;
+      view.played += dt;
+      var t = view.t + dt * view.speed;
       if (t > D.duration) t = 0; // loop
       view.t = t;
       redraw();
     }
     last = now;
-    requestAnimationFrame(tick);
+    requestAnimationFrame(function (n) { tick(n, mine); });
   }
   function step(d) { // to the previous / next sample
     var at = locate(view.t);
@@ -458,8 +469,9 @@
     D.frames.length + " samples · " + D.duration.toFixed(2) + " s · three.js r" + T.REVISION;
   $("time").max = String(D.duration);
   $("time").addEventListener("input", function (e) { setTime(parseFloat(e.target.value)); });
-  $("play").addEventListener("click", function () { setPlaying(!view.playing); });
-  $("reset").addEventListener("click", resetView);
+  // Buttons give the focus back, so that space does not press them again.
+  $("play").addEventListener("click", function (e) { e.currentTarget.blur(); setPlaying(!view.playing); });
+  $("reset").addEventListener("click", function (e) { e.currentTarget.blur(); resetView(); });
   $("speed").addEventListener("change", function (e) { view.speed = parseFloat(e.target.value); publish(); });
   Object.keys(show).forEach(function (k) {
     $("show-" + k).addEventListener("change", function (e) { show[k] = e.target.checked; redraw(); });
@@ -471,7 +483,7 @@
     b.type = "button";
     b.textContent = m.name;
     b.title = "jump to movement " + m.index;
-    b.addEventListener("click", function () { jump(k); });
+    b.addEventListener("click", function (e) { e.currentTarget.blur(); jump(k); });
     li.appendChild(b);
     var info = document.createElement("div");
     info.className = "muted mono";

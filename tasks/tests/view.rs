@@ -312,6 +312,24 @@ fn view_writes_beside_the_plan_and_bad_input_names_the_file() {
         assert!(err.contains(says), "{f}: {err}");
         assert_eq!(std::fs::read_to_string(&out_page).unwrap(), "old");
     }
+    // `bimanual plan` writes the view with its plan, the scenario's shapes in it.
+    let planned = dir.join("planned");
+    let scenario = out_dir("small").join("small.toml");
+    let (code, out, err) = bimanual(&[
+        "plan",
+        scenario.to_str().unwrap(),
+        "--out",
+        planned.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("view.html"), "{out}");
+    let html = std::fs::read_to_string(planned.join("view.html")).unwrap();
+    assert!(html.contains(r#""shapes_from":""#) && html.contains(r#""shape":"box""#));
+    for e in std::fs::read_dir(&planned).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.starts_with('.'), "left behind: {name}");
+    }
+
     // A scenario that does not match the plan.
     let other = dir.join("other.toml");
     let text = std::fs::read_to_string(out_dir("small").join("small.toml")).unwrap();
@@ -380,6 +398,11 @@ struct Run {
 /// Loads `page#hash` in a fresh headless Chromium: with `screenshot`, writes it there;
 /// else dumps the DOM on stdout.
 fn browse(page: &Path, hash: &str, screenshot: Option<&Path>) -> Run {
+    browse_with(page, hash, screenshot, &[])
+}
+
+/// [`browse`] with more Chromium flags.
+fn browse_with(page: &Path, hash: &str, screenshot: Option<&Path>, extra: &[&str]) -> Run {
     static N: AtomicUsize = AtomicUsize::new(0);
     let n = N.fetch_add(1, Ordering::Relaxed);
     let profile = out_dir("profiles").join(format!("{}-{n}", std::process::id()));
@@ -411,7 +434,8 @@ fn browse(page: &Path, hash: &str, screenshot: Option<&Path>) -> Run {
         "--v=0",
     ])
     .arg(format!("--window-size={},{}", WINDOW.0, WINDOW.1))
-    .arg(format!("--user-data-dir={}", profile.display()));
+    .arg(format!("--user-data-dir={}", profile.display()))
+    .args(extra);
     match screenshot {
         Some(s) => cmd.arg(format!("--screenshot={}", s.display())),
         None => cmd.arg("--dump-dom"),
@@ -538,6 +562,34 @@ fn the_page_loads_in_chromium_with_every_mesh() {
         assert_eq!(s["movement"], 1);
         assert_eq!(s["playing"], false);
     }
+}
+
+#[test]
+fn playing_advances_the_time_at_the_chosen_speed() {
+    // Chromium's virtual time lets the page play a while before the DOM is dumped (how long
+    // depends on the machine's load); the page's time is then its speed times the clock time
+    // it has played.
+    let run = browse_with(
+        &toy().page,
+        "t=0&play=1&speed=0.5",
+        None,
+        &["--virtual-time-budget=2000"],
+    );
+    let s = dom_state(&run.stdout);
+    assert_summary(&toy().plan, &s);
+    assert_eq!(s["playing"], true);
+    assert_eq!(s["speed"], 0.5);
+    let t = s["time"].as_f64().unwrap();
+    let played = s["played"].as_f64().unwrap();
+    assert!(t > 0.1, "time {t}: the sequence did not advance");
+    if played < 2.0 * plan_duration(&toy().plan) {
+        assert!(
+            (t - 0.5 * played).abs() < 0.02,
+            "time {t} after {played} s at half speed"
+        );
+    }
+    let f = s["frame_time"].as_f64().unwrap();
+    assert!((f - t).abs() <= 0.05 + 1e-9, "frame at {f} for time {t}");
 }
 
 struct Image {

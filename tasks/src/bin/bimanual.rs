@@ -357,17 +357,20 @@ fn plan_cmd(
         .with_context(|| format!("cannot write {}", file.display()))?;
     let files = tasks::plots::write_plots(&p, &sc.robot, set.staging())
         .with_context(|| format!("cannot write the plots in {}", out.display()))?;
-    let human = tasks::humanlike::humanlike(&p, &sc.robot)?;
-    set.commit()
-        .with_context(|| format!("cannot move the output into {}", out.display()))?;
+    // The 3D view is part of the set (issue 15).
     let view = out.join(tasks::view::VIEW_FILE);
+    let staged_view = set.staging().join(tasks::view::VIEW_FILE);
     tasks::view::write_view(
         &p,
         &sc.robot,
         &file.display().to_string(),
         Some(path),
-        &view,
-    )?;
+        &staged_view,
+    )
+    .with_context(|| format!("cannot write {}", view.display()))?;
+    let human = tasks::humanlike::humanlike(&p, &sc.robot)?;
+    set.commit()
+        .with_context(|| format!("cannot move the output into {}", out.display()))?;
     let st = &sc.settings;
     println!(
         "scenario {} with {}; N_T = {}, T_d = {} s, t_b = {}; pose rows: {}",
