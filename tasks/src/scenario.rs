@@ -138,13 +138,82 @@ pub struct MovementSpec {
     pub kind: MovementKind,
 }
 
-/// The solver and its options.
+/// The solver and the options of each solver (issue 12, item 8).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverSpec {
     /// `ipopt`, `ipopt-lbfgs`, `slsqp`, ...
     pub name: String,
-    /// Options by name, as written.
+    /// The options of the named solver, as written (its section, or the legacy
+    /// `[solver.options]`).
     pub options: toml::Table,
+    /// Options per solver name (`[solver.ipopt]`, `[solver.sqp]`, ...), the named solver's
+    /// included; a solver without a section runs with its defaults.
+    pub sections: std::collections::BTreeMap<String, toml::Table>,
+}
+
+/// Reads the `[solver]` table: `name`, the legacy `[solver.options]` (the named solver's),
+/// and a section per solver name; each section is checked by building its solver. Errors are
+/// (field, message).
+fn solver_spec(t: &toml::Table) -> Result<SolverSpec, (String, String)> {
+    let known = backends::SOLVER_NAMES.join(", ");
+    let mut name = raw::default_solver();
+    let mut legacy = None;
+    let mut sections = std::collections::BTreeMap::new();
+    for (k, v) in t {
+        match (k.as_str(), v) {
+            ("name", toml::Value::String(s)) => name = s.clone(),
+            ("name", _) => return Err(("solver.name".into(), "expects a string".into())),
+            ("options", toml::Value::Table(o)) => legacy = Some(o.clone()),
+            (n, toml::Value::Table(o)) if backends::SOLVER_NAMES.contains(&n) => {
+                sections.insert(n.to_string(), o.clone());
+            }
+            (n, _) if n == "options" || backends::SOLVER_NAMES.contains(&n) => {
+                return Err((format!("solver.{n}"), "expects a table of options".into()))
+            }
+            (n, _) => {
+                return Err((
+                    format!("solver.{n}"),
+                    format!(
+                        "unknown key: expected `name`, `options` or a solver's section ({known})"
+                    ),
+                ))
+            }
+        }
+    }
+    if backends::solver_by_name(&name).is_none() {
+        return Err((
+            "solver.name".into(),
+            format!("unknown solver `{name}` (known: {known})"),
+        ));
+    }
+    if let Some(o) = legacy {
+        if sections.contains_key(&name) {
+            return Err((
+                "solver.options".into(),
+                format!("`[solver.options]` and `[solver.{name}]` both give the options of `{name}`: keep one"),
+            ));
+        }
+        sections.insert(name.clone(), o);
+    }
+    let mut spec = SolverSpec {
+        options: sections.get(&name).cloned().unwrap_or_default(),
+        name,
+        sections,
+    };
+    let names: Vec<String> = spec.sections.keys().cloned().collect();
+    for n in names {
+        if let Err(e) = crate::solver_setup::build_solver(&spec, Some(&n)) {
+            let field = match &e {
+                crate::solver_setup::SetupError::Option { option, .. } => {
+                    format!("solver.{n}.{option}")
+                }
+                _ => format!("solver.{n}"),
+            };
+            return Err((field, e.to_string()));
+        }
+    }
+    spec.options = spec.sections.get(&spec.name).cloned().unwrap_or_default();
+    Ok(spec)
 }
 
 /// A validated scenario.
@@ -244,16 +313,7 @@ impl Scenario {
         settings
             .validate()
             .map_err(|e| invalid("settings".into(), e.to_string()))?;
-        if backends::solver_by_name(&raw.solver.name).is_none() {
-            return Err(invalid(
-                "solver.name".into(),
-                format!(
-                    "unknown solver `{}` (known: {})",
-                    raw.solver.name,
-                    backends::SOLVER_NAMES.join(", ")
-                ),
-            ));
-        }
+        let solver = solver_spec(&raw.solver).map_err(|(f, m)| invalid(f, m))?;
         let objects = raw
             .objects
             .iter()
@@ -344,10 +404,7 @@ impl Scenario {
             costs_final,
             costs_bounce,
             parameters: raw.parameters,
-            solver: SolverSpec {
-                name: raw.solver.name,
-                options: raw.solver.options,
-            },
+            solver,
             objects,
             movements,
         })

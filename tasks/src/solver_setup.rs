@@ -36,7 +36,9 @@ pub enum SetupError {
     },
 }
 
-/// Builds the solver named `name` (the spec's unless overridden) with the spec's options.
+/// Builds the solver named `name` (the spec's unless overridden) with that solver's section
+/// of the spec (`[solver.NAME]`, or `[solver.options]` for the named solver), or its defaults
+/// when it has none (issue 12, item 8).
 ///
 /// Ipopt takes any Ipopt option by name (a TOML float is a numeric option, an integer an
 /// integer option, a string a string option); Ipopt itself rejects an unknown one when the
@@ -44,6 +46,13 @@ pub enum SetupError {
 /// `maxeval`, `maxtime`; SQP `tol`, `feasibility_tol`, `max_iter`; Clarabel none.
 pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Solver>, SetupError> {
     let name = name.unwrap_or(&spec.name);
+    let empty = toml::Table::new();
+    let options = match spec.sections.get(name) {
+        Some(o) => o,
+        // A spec made in code with `options` only: they are the named solver's.
+        None if name == spec.name => &spec.options,
+        None => &empty,
+    };
     let opt_err = |option: &str, message: &str| SetupError::Option {
         solver: name.to_string(),
         option: option.to_string(),
@@ -62,7 +71,7 @@ pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Sol
             if name == "ipopt-lbfgs" {
                 b = b.hessian(Hessian::LimitedMemory);
             }
-            for (k, v) in &spec.options {
+            for (k, v) in options {
                 b = match (k.as_str(), v) {
                     ("tol", v) => b.tol(num(k, v)?),
                     ("max_iter", toml::Value::Integer(i)) if *i > 0 => b.max_iter(*i as usize),
@@ -90,7 +99,7 @@ pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Sol
                 _ => Algorithm::Ccsaq,
             };
             let mut b = NloptSettings::builder().algorithm(alg);
-            for (k, v) in &spec.options {
+            for (k, v) in options {
                 b = match k.as_str() {
                     "xtol_rel" => b.xtol_rel(num(k, v)?),
                     "xtol_abs" => b.xtol_abs(num(k, v)?),
@@ -116,14 +125,14 @@ pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Sol
             Ok(Box::new(Nlopt::with_settings(s)))
         }
         "clarabel" => {
-            if let Some(k) = spec.options.keys().next() {
+            if let Some(k) = options.keys().next() {
                 return Err(opt_err(k, "Clarabel takes no options here"));
             }
             Ok(Box::new(Clarabel::default()))
         }
         "sqp" => {
             let mut st = SqpSettings::default();
-            for (k, v) in &spec.options {
+            for (k, v) in options {
                 match k.as_str() {
                     "tol" => st.tol = num(k, v)?,
                     "feasibility_tol" => st.feasibility_tol = num(k, v)?,

@@ -624,3 +624,50 @@ fn a_new_output_set_replaces_the_old_one_whole() {
     assert!(tasks::io::read_plan(out.join("plan.json")).is_ok());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+// Item 8: options per solver; `--solver` takes the chosen solver's section or its defaults.
+#[test]
+fn each_solver_takes_its_own_options() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let toy = Scenario::from_file(root.join("scenarios/toy-vehicle.toml")).unwrap();
+    // The shipped scenario's `[solver.options]` (tol, max_iter) are sqp's: every other solver
+    // runs with its defaults.
+    assert_eq!(toy.solver.name, "sqp");
+    assert_eq!(toy.solver.sections.keys().collect::<Vec<_>>(), ["sqp"]);
+    for name in backends::SOLVER_NAMES {
+        let s = tasks::solver_setup::build_solver(&toy.solver, Some(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(s.name(), name);
+    }
+    // A section per solver, each checked when the scenario is read.
+    let sections = "[solver]\nname = \"sqp\"\n[solver.sqp]\ntol = 1e-8\n[solver.slsqp]\nxtol_rel = 1e-9\n[solver.ipopt]\nmax_iter = 500\n";
+    let sc = Scenario::from_str_at(&one_reach(sections, ""), "s.toml", None).unwrap();
+    assert_eq!(
+        sc.solver.sections.keys().collect::<Vec<_>>(),
+        ["ipopt", "slsqp", "sqp"]
+    );
+    assert!(tasks::solver_setup::build_solver(&sc.solver, Some("slsqp")).is_ok());
+    let bad = "[solver]\nname = \"sqp\"\n[solver.slsqp]\ntol = 1e-8\n";
+    let e = Scenario::from_str_at(&one_reach(bad, ""), "s.toml", None).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("s.toml: `solver.slsqp.tol`: solver `slsqp`: option `tol`"),
+        "{e}"
+    );
+    let both = "[solver]\nname = \"sqp\"\n[solver.options]\ntol = 1e-8\n[solver.sqp]\ntol = 1e-7\n";
+    let (field, _) =
+        invalid(Scenario::from_str_at(&one_reach(both, ""), "s.toml", None).unwrap_err());
+    assert_eq!(field, "solver.options");
+    let unknown = "[solver]\nname = \"sqp\"\n[solver.cplex]\ntol = 1e-8\n";
+    let (field, _) =
+        invalid(Scenario::from_str_at(&one_reach(unknown, ""), "s.toml", None).unwrap_err());
+    assert_eq!(field, "solver.cplex");
+    // `solvers` lists every name `--solver` accepts.
+    let o = run(&["solvers"]);
+    assert_eq!(o.status.code(), Some(0));
+    let listed: Vec<String> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| l.split_whitespace().next().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(listed, backends::SOLVER_NAMES);
+}

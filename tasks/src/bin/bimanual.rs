@@ -220,7 +220,11 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Solvers => {
-            for s in all_solvers() {
+            // Every name `--solver` and `[solver] name` accept (issue 12, item 8).
+            for s in backends::SOLVER_NAMES
+                .iter()
+                .filter_map(|n| backends::solver_by_name(n))
+            {
                 println!("{:<12} {}", s.name(), s.available());
             }
             Ok(())

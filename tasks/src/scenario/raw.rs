@@ -15,8 +15,10 @@ pub(super) struct RawScenario {
     pub(super) robot: String,
     #[serde(default)]
     pub(super) settings: RawSettings,
+    /// `name`, the legacy `options` (of the named solver) and one section per solver name:
+    /// read by [`super::solver_spec`].
     #[serde(default)]
-    pub(super) solver: RawSolver,
+    pub(super) solver: toml::Table,
     #[serde(default)]
     pub(super) objects: Vec<RawObject>,
     #[serde(default)]
@@ -82,24 +84,6 @@ impl Default for RawSettings {
             start_spread: d.start_spread,
             costs_final: None,
             costs_bounce: None,
-        }
-    }
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(super) struct RawSolver {
-    #[serde(default = "default_solver")]
-    pub(super) name: String,
-    #[serde(default)]
-    pub(super) options: toml::Table,
-}
-
-impl Default for RawSolver {
-    fn default() -> Self {
-        Self {
-            name: default_solver(),
-            options: toml::Table::new(),
         }
     }
 }
