@@ -16,7 +16,9 @@
 //! Every solve ends with the model's own check ([`nlp_core::Problem::report`]) at the returned
 //! point: the [`SolveResult`] holds the recomputed objective and violations, and a solver's
 //! success at a point that the model finds infeasible becomes
-//! [`Status::ReportedSuccessButInfeasible`]. [`compare`] runs one problem on several solvers
+//! [`Status::ReportedSuccessButInfeasible`]. A success without multipliers (NLopt) is checked
+//! with multipliers the model estimates at the point: above [`VERIFY_KKT_TOL`] its KKT residual
+//! makes it [`Status::NotVerified`]. [`compare`] runs one problem on several solvers
 //! and prints a table.
 //!
 //! Progress goes to an [`Observer`], which can stop the solve.
@@ -41,11 +43,25 @@ pub use ipopt::{Hessian, Ipopt, IpoptSettings, IpoptSettingsBuilder, MuStrategy,
 pub use multistart::{solve_multistart, MultiStartOptions, MultiStartSolve, StartOutcome};
 pub use nlopt::{Algorithm, Nlopt, NloptSettings, NloptSettingsBuilder};
 pub use observer::{Iterate, NoObserver, Observer, Recorder};
-pub use result::{SolveResult, BOUNDS};
+pub use result::{SolveResult, BOUNDS, VERIFY_KKT_TOL};
 pub use solver::{Availability, SettingsError, Solver, SolverError, Start, Unsupported};
 pub use sqp::{Sqp, SqpSettings};
 pub use status::Status;
 pub use working_set::{solve_working_set, Restart, WorkingSetOptions, WorkingSetSolve};
+
+/// The default wall-clock limit of one solve, in seconds, for every backend that has no tighter
+/// one of its own: about 7 times the longest solve measured in this project (43.5 s, Ipopt on a
+/// whole bounce problem, `bimanual compare`, BENCHMARKS.md), so that it stops only a runaway
+/// solve (MMA on hs108 ran for more than 580 s without it, issue 17). Ipopt and NLopt enforce
+/// it in the model's callbacks as well as through the library's own option, so that even an
+/// inner loop that never checks the library's clock ends (MMA's dual subproblems: NLopt checks
+/// its limits only between them).
+pub const DEFAULT_TIME_LIMIT: f64 = 300.0;
+
+/// The default limit on objective evaluations of one Ipopt solve (NLopt has its own `maxeval`,
+/// 10 000 by default): about 40 times the most measured in one solve (2572, Ipopt on P3a,
+/// BENCHMARKS.md).
+pub const DEFAULT_EVALUATION_LIMIT: usize = 100_000;
 
 /// The names [`solver_by_name`] takes, in the order of [`all_solvers`] (then the extra NLopt
 /// algorithms).

@@ -136,13 +136,29 @@ pub(crate) fn finish(
     }
 }
 
+/// The bound on the model's KKT residual of a success found without multipliers (NLopt), with
+/// the multipliers the model estimates ([`nlp_core::Problem::estimate_multipliers`]), relative
+/// to `max(1, |grad f|_inf)`: the `kkt` tolerance of the regress rule (1e-6, README, issue 10),
+/// scaled as `sqp` scales its own stopping test. Above it the success becomes
+/// [`Status::NotVerified`].
+pub const VERIFY_KKT_TOL: f64 = 1e-6;
+
 /// The model's report at the raw outcome's point and the final status (see [`finish`]).
 pub(crate) fn recheck(
     p: &Problem,
     raw: &RawOutcome,
     feasibility_tol: f64,
 ) -> (Status, Option<PointReport>) {
-    match p.report(&raw.x, raw.multipliers.as_ref()) {
+    // A success without multipliers is checked with the model's own estimate of them.
+    let estimated = match (&raw.multipliers, raw.status.is_success()) {
+        (None, true) => match p.estimate_multipliers(&raw.x) {
+            Ok(m) => Some(m),
+            Err(error) => return (eval_status(error), None),
+        },
+        _ => None,
+    };
+    let multipliers = raw.multipliers.as_ref().or(estimated.as_ref());
+    match p.report(&raw.x, multipliers) {
         Err(error) => (eval_status(error), None),
         Ok(report) => {
             let status = match &raw.eval_error {
@@ -154,6 +170,11 @@ pub(crate) fn recheck(
                             worst_family,
                             violation,
                         }
+                    } else if estimated.is_some() {
+                        match unverified(p, &raw.x, &report) {
+                            Some(status) => status,
+                            None => raw.status.clone(),
+                        }
                     } else {
                         raw.status.clone()
                     }
@@ -162,6 +183,27 @@ pub(crate) fn recheck(
             };
             (status, Some(report))
         }
+    }
+}
+
+/// [`Status::NotVerified`] when the report's KKT residual (with estimated multipliers) is above
+/// [`VERIFY_KKT_TOL`] `max(1, |grad f|_inf)`; `None` when the point is verified.
+fn unverified(p: &Problem, x: &[f64], report: &PointReport) -> Option<Status> {
+    let kkt = report.kkt.as_ref()?;
+    let mut grad = vec![0.0; p.n()];
+    let scale = match p.gradient(x, &mut grad) {
+        Ok(()) => grad.iter().fold(1.0f64, |s, v| s.max(v.abs())),
+        Err(_) => f64::NAN,
+    };
+    let tolerance = VERIFY_KKT_TOL * scale;
+    if kkt.residual <= tolerance {
+        None
+    } else {
+        Some(Status::NotVerified {
+            kkt_residual: kkt.residual,
+            tolerance,
+            worst_variable: kkt.worst_variable.clone(),
+        })
     }
 }
 
@@ -235,7 +277,21 @@ mod tests {
     fn success_at_an_infeasible_point_is_not_success() {
         let p = tiny();
         let run = |raw| finish("test", &p, SolveClock::start(&p), raw, 1e-6).status;
-        assert_eq!(run(outcome(Status::Optimal, 0.7, None)), Status::Optimal);
+        // At the optimum x = 0.5 the model's estimated multipliers verify the success.
+        assert_eq!(run(outcome(Status::Optimal, 0.5, None)), Status::Optimal);
+        // A feasible point that is not stationary: not a verified optimum.
+        match run(outcome(Status::Optimal, 0.7, None)) {
+            Status::NotVerified {
+                kkt_residual,
+                tolerance,
+                worst_variable,
+            } => {
+                assert!((kkt_residual - 1.0).abs() < 1e-12, "{kkt_residual}");
+                assert_eq!(tolerance, VERIFY_KKT_TOL);
+                assert_eq!(worst_variable, "x[0]");
+            }
+            other => panic!("{other}"),
+        }
         assert_eq!(
             run(outcome(Status::Acceptable, 0.2, None)),
             Status::ReportedSuccessButInfeasible {
@@ -282,7 +338,7 @@ mod tests {
             "test",
             &p,
             SolveClock::start(&p),
-            outcome(Status::Optimal, 0.7, Some(err)),
+            outcome(Status::Optimal, 0.5, Some(err)),
             1e-6,
         );
         assert_eq!(r.status, Status::Optimal);

@@ -19,6 +19,7 @@
 //! | [`InvalidProblem`](Status::InvalidProblem) | `Not_Enough_Degrees_Of_Freedom` (-10), `Invalid_Problem_Definition` (-11), `Invalid_Option` (-12) | `INVALID_ARGS` (-2) | – |
 //! | [`Failed`](Status::Failed) | `Unrecoverable_Exception` (-100), `NonIpopt_Exception_Thrown` (-101), `Insufficient_Memory` (-102), `Internal_Error` (-199), any unknown code | `FAILURE` (-1), `OUT_OF_MEMORY` (-3), any unknown code | `Unsolved` |
 //! | [`ReportedSuccessButInfeasible`](Status::ReportedSuccessButInfeasible) | a success code (0, 1, 6) at a point the model finds infeasible | a success code (1–4) likewise | `Solved` / `AlmostSolved` likewise |
+//! | [`NotVerified`](Status::NotVerified) | – (Ipopt gives multipliers) | a success code (1–4) at a feasible point whose KKT residual, with the model's estimated multipliers, is above tolerance | – |
 
 use nlp_core::EvalError;
 
@@ -67,6 +68,19 @@ pub enum Status {
         /// That violation.
         violation: f64,
     },
+    /// The solver reported success without multipliers (NLopt), and the model's KKT residual at
+    /// the returned point, with the multipliers the model estimates there
+    /// ([`nlp_core::Problem::estimate_multipliers`]), is above the tolerance
+    /// ([`crate::VERIFY_KKT_TOL`] `max(1, |grad f|_inf)`): the solver stopped, but
+    /// not at a verified optimum. Never reported as success.
+    NotVerified {
+        /// The model's KKT residual with the estimated multipliers.
+        kkt_residual: f64,
+        /// The tolerance it exceeds.
+        tolerance: f64,
+        /// The variable where stationarity is worst.
+        worst_variable: String,
+    },
     /// Any other failure; the text says what the solver reported.
     Failed(String),
 }
@@ -96,6 +110,7 @@ impl Status {
             Status::NumericalTrouble => "numerical-trouble",
             Status::InvalidProblem => "invalid-problem",
             Status::ReportedSuccessButInfeasible { .. } => "success-but-infeasible",
+            Status::NotVerified { .. } => "not-verified",
             Status::Failed(_) => "failed",
         }
     }
@@ -111,6 +126,16 @@ impl std::fmt::Display for Status {
             } => write!(
                 f,
                 "solver reported success, but `{worst_family}` is violated by {violation:.3e}"
+            ),
+            Status::NotVerified {
+                kkt_residual,
+                tolerance,
+                worst_variable,
+            } => write!(
+                f,
+                "stopped, not a verified optimum: the model's KKT residual with its estimated \
+                 multipliers is {kkt_residual:.3e} > {tolerance:.1e} (worst stationarity at \
+                 `{worst_variable}`)"
             ),
             Status::Failed(why) => write!(f, "failed: {why}"),
             other => f.write_str(other.short()),

@@ -101,7 +101,16 @@ fn plan_entry(
 impl Model {
     /// Compiles the model: lays out the free variables and the rows, and derives the sparsity of
     /// the Jacobian and of the Hessian from which variables each block reads.
-    pub fn compile(self) -> Result<Problem, ModelError> {
+    ///
+    /// Terms and families of class [`Class::Auto`] get their measured class first
+    /// ([`Problem::measured_classes`]).
+    pub fn compile(mut self) -> Result<Problem, ModelError> {
+        self.resolve_auto_classes()?;
+        self.compile_declared()
+    }
+
+    /// [`Model::compile`] with the classes as declared (a [`Class::Auto`] left in counts as nonlinear).
+    pub(crate) fn compile_declared(self) -> Result<Problem, ModelError> {
         if self.terms.is_empty() {
             return Err(ModelError::NoObjective);
         }

@@ -52,11 +52,13 @@
 //! next solve uses them without rebuilding anything.
 
 mod block;
+mod classify;
 mod compile;
 mod error;
 mod eval;
 mod index;
 mod model;
+mod multipliers;
 mod problem;
 mod report;
 mod stats;
@@ -67,6 +69,7 @@ pub use block::Block;
 pub use error::{EvalError, ModelError};
 pub use index::{Dim, IndexRange, IndexSet};
 pub use model::{Class, FamilyBuilder, GroupBuilder, Model, TermBuilder, VarsBuilder};
+pub use multipliers::CANDIDATE_SLACK;
 pub use problem::{FamilyInfo, Problem};
 pub use report::{
     FamilyCheck, FamilyStats, FamilyViolation, KktReport, Multipliers, PointReport, Statistics,

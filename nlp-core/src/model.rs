@@ -15,6 +15,10 @@ pub enum Class {
     Quadratic,
     /// Anything else.
     Nonlinear,
+    /// Not declared: [`Model::compile`] measures it from exact second derivatives at the start
+    /// and at points near it ([`crate::Problem::measured_classes`]) and uses the class found. A
+    /// compiled problem never has this class.
+    Auto,
 }
 
 impl std::fmt::Display for Class {
@@ -23,6 +27,7 @@ impl std::fmt::Display for Class {
             Class::Linear => "linear",
             Class::Quadratic => "quadratic",
             Class::Nonlinear => "nonlinear",
+            Class::Auto => "auto",
         })
     }
 }

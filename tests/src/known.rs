@@ -83,6 +83,40 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
                  (relative) from the optimum that violates the chance constraint by 8.8e-5 \
                  (with default and with tightened tolerances alike)",
     },
+    KnownFailure {
+        problem: "hs108",
+        solver: "ipopt",
+        status: "optimal",
+        f: -0.6749814496254,
+        violation: 9.95e-9,
+        reason: "converges to a local minimum, f = -0.6749814 (a smaller hexagon), from the \
+                 start (1, ..., 1); the published optimum is -sqrt(3)/2",
+    },
+    KnownFailure {
+        problem: "hs108",
+        solver: "ipopt-lbfgs",
+        status: "optimal",
+        f: -0.6749814496254,
+        violation: 9.95e-9,
+        reason: "converges to the same local minimum as Ipopt, f = -0.6749814",
+    },
+    KnownFailure {
+        problem: "hs116",
+        solver: "slsqp",
+        status: "optimal",
+        f: 97.59103443591,
+        violation: 1.55e-7,
+        reason: "converges to the other stationary point, f = 97.5910344, 3.6e-5 above the \
+                 optimum Ipopt reaches",
+    },
+    KnownFailure {
+        problem: "hs116",
+        solver: "sqp",
+        status: "optimal",
+        f: 97.5910346637,
+        violation: 3.18e-14,
+        reason: "converges to the other stationary point, f = 97.5910347, like SLSQP",
+    },
 ];
 
 /// The known failure of `solver` on `problem`, if listed.

@@ -74,6 +74,9 @@ pub struct Outcome {
     pub f_evals: u64,
     /// The returned point.
     pub x: Vec<f64>,
+    /// The model's KKT residual at `x` (with the solver's multipliers, or those the model
+    /// estimates for a success without them), where there is one.
+    pub kkt: Option<f64>,
 }
 
 impl Outcome {
@@ -106,6 +109,7 @@ pub fn solve(hs: HsProblem, solver: &dyn Solver) -> Result<Outcome, RunError> {
     let f_star = hs.published_optimum_f;
     let p = hs.model.compile()?;
     let r = solver.solve(&p, &Start::of(&p), &mut NoObserver)?;
+    let kkt = r.kkt_residual();
     Ok(Outcome {
         solver: r.solver.clone(),
         f: r.objective(),
@@ -115,6 +119,7 @@ pub fn solve(hs: HsProblem, solver: &dyn Solver) -> Result<Outcome, RunError> {
         native_status: r.native_status,
         iterations: r.iterations,
         f_evals: r.evals.f.calls,
+        kkt,
         x: r.x,
     })
 }

@@ -7,19 +7,14 @@ use std::any::Any;
 use std::ops::ControlFlow;
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
-
-/// Ipopt's own constraint tolerance, as a share of the model's recheck tolerance: Ipopt stops
-/// when its violation (of bounds it has relaxed by `bound_relax_factor`) is under
-/// `constr_viol_tol`, and a point just at that limit can fail the model's recheck by a hair
-/// (seen: 1.007e-6 against 1e-6 on a bounce problem). A tenth leaves that margin.
-const CONSTR_VIOL_SHARE: f64 = 0.1;
+use std::time::{Duration, Instant};
 
 use nlp_core::{EvalError, Multipliers, Problem};
 
 use super::sys::*;
-use super::{map_status, Hessian, IpoptSettings, MuStrategy, OptionValue};
+use super::{map_status, Hessian, IpoptSettings, MuStrategy, OptionValue, CONSTR_VIOL_SHARE};
 use crate::result::{finish, RawOutcome, SolveClock};
-use crate::{Iterate, Observer, SolveResult, SolverError, Start};
+use crate::{Iterate, Observer, SolveResult, SolverError, Start, Status};
 
 /// Serialises every Ipopt solve in the process: Debian's MUMPS is not thread-safe.
 static IPOPT_LOCK: Mutex<()> = Mutex::new(());
@@ -40,6 +35,15 @@ struct Context<'a> {
     panic: Option<Box<dyn Any + Send>>,
     /// The last iteration number Ipopt reported.
     iterations: usize,
+    /// When the solve started, its wall-clock limit and its limit on objective evaluations:
+    /// the intermediate callback stops Ipopt once one is passed.
+    started: Instant,
+    time_limit: Duration,
+    max_evaluations: usize,
+    /// Objective evaluations so far.
+    evaluations: usize,
+    /// The limit that stopped the solve, if one did.
+    limit: Option<Status>,
 }
 
 impl Context<'_> {
@@ -109,6 +113,7 @@ extern "C" fn eval_f(
     ud: UserDataPtr,
 ) -> Bool {
     guarded(ud, |ctx| {
+        ctx.evaluations += 1;
         // SAFETY: Ipopt passes x of length n and a valid pointer for the objective value.
         let (x, obj) = unsafe { (view(x, ctx.n), &mut *obj) };
         *obj = ctx.p.objective(x)?;
@@ -226,6 +231,14 @@ extern "C" fn intermediate(
     if ctx.abort {
         return FALSE;
     }
+    if ctx.started.elapsed() > ctx.time_limit {
+        ctx.limit = Some(Status::MaxTime);
+        return FALSE;
+    }
+    if ctx.evaluations > ctx.max_evaluations {
+        ctx.limit = Some(Status::MaxIterations);
+        return FALSE;
+    }
     let it = Iterate {
         iteration: ctx.iterations,
         objective: obj_value,
@@ -285,6 +298,8 @@ fn typed_options(s: &IpoptSettings, warm: bool) -> Vec<(&'static str, OptionValu
                 .constr_viol_tol
                 .unwrap_or(CONSTR_VIOL_SHARE * s.feasibility_tol)),
         ),
+        // The model's bounds, unrelaxed (see `IpoptSettings::bound_relax_factor`).
+        ("bound_relax_factor", Num(s.bound_relax_factor)),
         (
             "hessian_approximation",
             Str(match s.hessian {
@@ -349,6 +364,11 @@ pub(super) fn solve(
         abort: false,
         panic: None,
         iterations: 0,
+        started: Instant::now(),
+        time_limit: Duration::from_secs_f64(settings.time_limit),
+        max_evaluations: settings.max_evaluations,
+        evaluations: 0,
+        limit: None,
     };
 
     let guard = IPOPT_LOCK
@@ -409,10 +429,18 @@ pub(super) fn solve(
     if let Some(payload) = ctx.panic.take() {
         resume_unwind(payload);
     }
-    let (status, code_name) = map_status(code);
+    let (mut status, code_name) = map_status(code);
+    let mut native_status = format!("{code} {code_name}");
+    if let (5, Some(limit)) = (code, ctx.limit.take()) {
+        native_status.push_str(match limit {
+            Status::MaxTime => " (time limit, stopped by the model's callback)",
+            _ => " (evaluation limit, stopped by the model's callback)",
+        });
+        status = limit;
+    }
     let raw = RawOutcome {
         status,
-        native_status: format!("{code} {code_name}"),
+        native_status,
         x,
         multipliers: Some(Multipliers {
             rows: mult_g,

@@ -97,6 +97,7 @@ impl Solver for Ipopt {
     ) -> Result<SolveResult, SolverError> {
         crate::solver::precheck(self, p, start)?;
         self.settings.validate()?;
+        check_relaxation(&self.settings, p)?;
         #[cfg(has_ipopt)]
         {
             ffi::solve(self.name(), &self.settings, p, start, obs)
@@ -108,6 +109,57 @@ impl Solver for Ipopt {
         }
     }
 }
+
+/// Ipopt's tolerances agree with the recheck by construction: a `bound_relax_factor` above 0
+/// must not move any bound of `p` by more than a tenth of `feasibility_tol` (Ipopt relaxes a
+/// bound `b` by `bound_relax_factor max(1, |b|)`), and the same options cannot be given by name
+/// behind the typed settings' back.
+fn check_relaxation(s: &IpoptSettings, p: &Problem) -> Result<(), SolverError> {
+    const TYPED: [&str; 3] = [
+        "bound_relax_factor",
+        "constr_viol_tol",
+        "acceptable_constr_viol_tol",
+    ];
+    if let Some((name, value)) = s.options.iter().find(|(n, _)| TYPED.contains(&n.as_str())) {
+        return Err(SolverError::InvalidOption {
+            solver: "ipopt".into(),
+            name: name.clone(),
+            value: value.to_string(),
+            hint: Some(
+                "set it through the typed settings (bound_relax_factor, constr_viol_tol), \
+                 which keep Ipopt's tolerances within the model's recheck"
+                    .into(),
+            ),
+        });
+    }
+    if s.bound_relax_factor == 0.0 {
+        return Ok(());
+    }
+    let largest = p
+        .x_lower()
+        .iter()
+        .chain(p.x_upper())
+        .chain(p.g_lower())
+        .chain(p.g_upper())
+        .filter(|b| b.is_finite())
+        .fold(1.0f64, |a, b| a.max(b.abs()));
+    let shift = s.bound_relax_factor * largest;
+    if shift > crate::ipopt::CONSTR_VIOL_SHARE * s.feasibility_tol {
+        return Err(SolverError::Settings(crate::SettingsError {
+            name: "bound_relax_factor",
+            value: s.bound_relax_factor.to_string(),
+            requirement: "times max(1, |largest finite bound|) must stay within a tenth of \
+                          feasibility_tol, or Ipopt succeeds at points the recheck rejects",
+        }));
+    }
+    Ok(())
+}
+
+/// Ipopt's own constraint tolerance (`constr_viol_tol`, `acceptable_constr_viol_tol`), and the
+/// largest bound relaxation allowed, as a share of the model's recheck tolerance: a point just
+/// at Ipopt's limit can fail the model's recheck by a hair (seen: 1.007e-6 against 1e-6 on a
+/// bounce problem, with the bounds relaxed). A tenth leaves that margin.
+pub(crate) const CONSTR_VIOL_SHARE: f64 = 0.1;
 
 /// Maps an Ipopt `ApplicationReturnStatus` code to a [`Status`] and the code's name.
 ///

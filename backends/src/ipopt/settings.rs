@@ -69,8 +69,24 @@ pub struct IpoptSettings {
     /// (Ipopt's own default is 1e-4, looser than this check).
     pub feasibility_tol: f64,
     /// Ipopt's absolute constraint-violation tolerance (`constr_viol_tol`); `None`: a tenth of
-    /// `feasibility_tol`.
+    /// `feasibility_tol`. A value above `feasibility_tol` is refused: Ipopt could then succeed
+    /// at points the recheck rejects.
     pub constr_viol_tol: Option<f64>,
+    /// Ipopt's `bound_relax_factor`: Ipopt relaxes every bound (of the variables and of the
+    /// rows) by this factor times `max(1, |bound|)` before solving. Default 0 here (Ipopt's own
+    /// default is 1e-8): relaxed, a row `<= 127` may end 1.27e-6 above its bound and fail the
+    /// recheck's absolute `feasibility_tol` (hs100, issue 17). With 0, the only violation Ipopt
+    /// allows itself is `constr_viol_tol`, a tenth of the recheck's. Values above 0 are
+    /// accepted only up to `0.1 feasibility_tol / max(1, largest finite bound)`, which keeps
+    /// that rule.
+    pub bound_relax_factor: f64,
+    /// Wall-clock limit of one solve in seconds, enforced by the model's own callbacks (the
+    /// intermediate callback returns false once it is passed); default
+    /// [`crate::DEFAULT_TIME_LIMIT`]. Ipopt 3.11 has no wall-clock option of its own.
+    pub time_limit: f64,
+    /// Limit on the model's objective evaluations in one solve, enforced like `time_limit`;
+    /// default [`crate::DEFAULT_EVALUATION_LIMIT`].
+    pub max_evaluations: usize,
     /// Any other option, by name, applied after the typed ones (so they win), in order.
     pub options: Vec<(String, OptionValue)>,
 }
@@ -87,6 +103,9 @@ impl Default for IpoptSettings {
             mu_strategy: MuStrategy::Monotone,
             feasibility_tol: 1e-6,
             constr_viol_tol: None,
+            bound_relax_factor: 0.0,
+            time_limit: crate::DEFAULT_TIME_LIMIT,
+            max_evaluations: crate::DEFAULT_EVALUATION_LIMIT,
             options: Vec::new(),
         }
     }
@@ -106,8 +125,31 @@ impl IpoptSettings {
         if let Some(t) = self.max_cpu_time {
             check_positive("max_cpu_time", t)?;
         }
+        check_positive("time_limit", self.time_limit)?;
         if let Some(t) = self.constr_viol_tol {
             check_positive("constr_viol_tol", t)?;
+            if t > self.feasibility_tol {
+                return Err(SettingsError {
+                    name: "constr_viol_tol",
+                    value: t.to_string(),
+                    requirement: "must not exceed feasibility_tol (Ipopt would succeed at \
+                                  points the model's recheck rejects)",
+                });
+            }
+        }
+        if !(self.bound_relax_factor >= 0.0 && self.bound_relax_factor.is_finite()) {
+            return Err(SettingsError {
+                name: "bound_relax_factor",
+                value: self.bound_relax_factor.to_string(),
+                requirement: "must be finite and >= 0 (0 keeps Ipopt's bounds the model's)",
+            });
+        }
+        if self.max_evaluations == 0 {
+            return Err(SettingsError {
+                name: "max_evaluations",
+                value: "0".into(),
+                requirement: "must be positive",
+            });
         }
         if i32::try_from(self.max_iter).is_err() {
             return Err(SettingsError {
@@ -191,6 +233,21 @@ impl IpoptSettingsBuilder {
     /// Sets the model-side feasibility tolerance (see [`IpoptSettings::feasibility_tol`]).
     pub fn feasibility_tol(mut self, v: f64) -> Self {
         self.0.feasibility_tol = v;
+        self
+    }
+    /// Sets Ipopt's `bound_relax_factor` (see [`IpoptSettings::bound_relax_factor`]).
+    pub fn bound_relax_factor(mut self, v: f64) -> Self {
+        self.0.bound_relax_factor = v;
+        self
+    }
+    /// Sets the wall-clock limit of one solve in seconds.
+    pub fn time_limit(mut self, seconds: f64) -> Self {
+        self.0.time_limit = seconds;
+        self
+    }
+    /// Sets the limit on objective evaluations of one solve.
+    pub fn max_evaluations(mut self, v: usize) -> Self {
+        self.0.max_evaluations = v;
         self
     }
     /// Sets Ipopt's `constr_viol_tol`.

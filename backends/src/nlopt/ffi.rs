@@ -6,6 +6,7 @@
 use std::any::Any;
 use std::ffi::{c_double, c_int, c_uint, c_void};
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::time::{Duration, Instant};
 
 use nlp_core::{EvalError, Problem};
 
@@ -42,6 +43,12 @@ struct Context<'a> {
     pending: Option<(Iterate, Vec<f64>)>,
     eval_error: Option<EvalError>,
     panic: Option<Box<dyn Any + Send>>,
+    /// When the solve started, and its time limit: the callbacks force-stop NLopt once it is
+    /// passed.
+    started: Instant,
+    time_limit: Duration,
+    /// Set when the callbacks stopped NLopt for the time limit.
+    timed_out: bool,
 }
 
 impl Context<'_> {
@@ -49,6 +56,14 @@ impl Context<'_> {
         // SAFETY: `opt` is the live optimizer of this solve; force_stop may be called from a
         // callback.
         unsafe { nlopt_force_stop(self.opt) };
+    }
+
+    /// Force-stops NLopt once the time limit is passed.
+    fn check_time(&mut self) {
+        if !self.timed_out && self.started.elapsed() > self.time_limit {
+            self.timed_out = true;
+            self.stop();
+        }
     }
 
     /// Shows the pending iterate to the observer; stops NLopt if asked to.
@@ -147,6 +162,7 @@ extern "C" fn objective(
 ) -> c_double {
     let mut value = f64::NAN;
     guarded(data, |ctx| {
+        ctx.check_time();
         ctx.flush();
         // SAFETY: NLopt passes x of length n, and grad of length n or null.
         let x = unsafe { std::slice::from_raw_parts(x, n as usize) };
@@ -198,6 +214,7 @@ fn mconstraint(
             // SAFETY: non-null grad has length m*n and is ours to write.
             Some(unsafe { std::slice::from_raw_parts_mut(grad, m * n) })
         };
+        ctx.check_time();
         ctx.write_sides(equality, x, result, grad)
     })
 }
@@ -274,6 +291,7 @@ pub(super) fn solve(
     let n_eq = c_uint::try_from(eq.len()).map_err(|_| too_large("equalities", eq.len()))?;
 
     let clock = SolveClock::start(p);
+    let clock_start = Instant::now();
     let (lb, ub) = (p.x_lower().to_vec(), p.x_upper().to_vec());
     let mut x: Vec<f64> = start
         .x
@@ -297,6 +315,9 @@ pub(super) fn solve(
         pending: None,
         eval_error: None,
         panic: None,
+        started: clock_start,
+        time_limit: Duration::from_secs_f64(s.maxtime),
+        timed_out: false,
     };
     // SAFETY: any algorithm code and dimension are accepted; null on failure.
     let raw = unsafe { nlopt_create(s.algorithm.code(), n_u) };
@@ -365,9 +386,11 @@ pub(super) fn solve(
             s.maxeval.to_string(),
             nlopt_set_maxeval(h.0, s.maxeval as c_int),
         )?;
-        if let Some(t) = s.maxtime {
-            h.check("maxtime", t.to_string(), nlopt_set_maxtime(h.0, t))?;
-        }
+        h.check(
+            "maxtime",
+            s.maxtime.to_string(),
+            nlopt_set_maxtime(h.0, s.maxtime),
+        )?;
     }
     let mut f = f64::NAN;
     // SAFETY: x has length n; f is a valid out-pointer; callbacks get `data` as set above.
@@ -384,10 +407,21 @@ pub(super) fn solve(
     }
     let (mut status, code_name) = map_status(code);
     if code == -5 && ctx.eval_error.is_none() {
-        status = crate::Status::Stopped;
+        status = if ctx.timed_out {
+            crate::Status::MaxTime
+        } else {
+            crate::Status::Stopped
+        };
     }
     let native_status = if errmsg.is_empty() {
-        format!("{code} {code_name}")
+        format!(
+            "{code} {code_name}{}",
+            if ctx.timed_out {
+                " (time limit, stopped by the model's callbacks)"
+            } else {
+                ""
+            }
+        )
     } else {
         format!("{code} {code_name}: {errmsg}")
     };

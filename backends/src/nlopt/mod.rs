@@ -99,8 +99,10 @@ pub struct NloptSettings {
     pub ftol_abs: Option<f64>,
     /// Objective-evaluation limit (`nlopt_set_maxeval`, default 10 000).
     pub maxeval: usize,
-    /// Time limit in seconds (`nlopt_set_maxtime`), default none.
-    pub maxtime: Option<f64>,
+    /// Time limit in seconds (`nlopt_set_maxtime`), default [`crate::DEFAULT_TIME_LIMIT`]. The
+    /// model's callbacks also enforce it (`nlopt_force_stop` once it is passed), since NLopt
+    /// checks `maxtime` only between the subproblems of MMA and CCSAQ.
+    pub maxtime: f64,
     /// The tolerance NLopt uses for each constraint (default 1e-8).
     pub constraint_tol: f64,
     /// The model-side tolerance above which a reported success becomes
@@ -117,7 +119,7 @@ impl Default for NloptSettings {
             ftol_rel: 1e-10,
             ftol_abs: None,
             maxeval: 10_000,
-            maxtime: None,
+            maxtime: crate::DEFAULT_TIME_LIMIT,
             constraint_tol: 1e-8,
             feasibility_tol: 1e-6,
         }
@@ -136,11 +138,16 @@ impl NloptSettings {
         check_positive("ftol_rel", self.ftol_rel)?;
         check_positive("constraint_tol", self.constraint_tol)?;
         check_positive("feasibility_tol", self.feasibility_tol)?;
-        for (name, v) in [
-            ("xtol_abs", self.xtol_abs),
-            ("ftol_abs", self.ftol_abs),
-            ("maxtime", self.maxtime),
-        ] {
+        check_positive("maxtime", self.maxtime)?;
+        if self.constraint_tol > self.feasibility_tol {
+            return Err(SettingsError {
+                name: "constraint_tol",
+                value: self.constraint_tol.to_string(),
+                requirement: "must not exceed feasibility_tol (NLopt would accept points the \
+                              model's recheck rejects)",
+            });
+        }
+        for (name, v) in [("xtol_abs", self.xtol_abs), ("ftol_abs", self.ftol_abs)] {
             if let Some(v) = v {
                 check_positive(name, v)?;
             }
@@ -200,7 +207,7 @@ impl NloptSettingsBuilder {
     }
     /// Sets the time limit in seconds.
     pub fn maxtime(mut self, seconds: f64) -> Self {
-        self.0.maxtime = Some(seconds);
+        self.0.maxtime = seconds;
         self
     }
     /// Sets NLopt's per-constraint tolerance.

@@ -145,6 +145,8 @@ pub const CATALOGUE: &[(&str, Builder)] = &[
     ("hs043", nonlin_ineq::hs043),
     ("hs065", nonlin_ineq::hs065),
     ("hs100", nonlin_ineq::hs100),
+    ("hs108", nonlin_ineq::hs108),
+    ("hs116", nonlin_ineq::hs116),
     ("hs014", mixed::hs014),
     ("hs032", mixed::hs032),
     ("hs071", mixed::hs071),

@@ -450,3 +450,158 @@ pub fn hs100() -> Result<HsProblem, ModelError> {
         hs_source!("100"),
     ))
 }
+
+block!(
+    /// `-0.5 (x1 x4 - x2 x3 + x3 x9 - x5 x9 + x5 x8 - x6 x7)`.
+    Hs108Obj(x, o) {
+        o[0] = (x[0] * x[3] - x[1] * x[2] + x[2] * x[8] - x[4] * x[8] + x[4] * x[7]
+            - x[5] * x[6])
+            * (-0.5);
+    }
+);
+block!(
+    /// The thirteen rows of HS108.
+    Hs108Con(x, o) {
+        let sq = |v: S| v * v;
+        let one = S::cst(1.0);
+        o[0] = one - sq(x[2]) - sq(x[3]);
+        o[1] = one - sq(x[8]);
+        o[2] = one - sq(x[4]) - sq(x[5]);
+        o[3] = one - sq(x[0]) - sq(x[1] - x[8]);
+        o[4] = one - sq(x[0] - x[4]) - sq(x[1] - x[5]);
+        o[5] = one - sq(x[0] - x[6]) - sq(x[1] - x[7]);
+        o[6] = one - sq(x[2] - x[4]) - sq(x[3] - x[5]);
+        o[7] = one - sq(x[2] - x[6]) - sq(x[3] - x[7]);
+        o[8] = one - sq(x[6]) - sq(x[7] - x[8]);
+        o[9] = x[0] * x[3] - x[1] * x[2];
+        o[10] = x[2] * x[8];
+        o[11] = -(x[4] * x[8]);
+        o[12] = x[4] * x[7] - x[5] * x[6];
+    }
+);
+
+/// HS108: `min -0.5 (x1 x4 - x2 x3 + x3 x9 - x5 x9 + x5 x8 - x6 x7)` (the largest hexagon of
+/// diameter 1) s.t. `1 - x3^2 - x4^2 >= 0`, `1 - x9^2 >= 0`, `1 - x5^2 - x6^2 >= 0`,
+/// `1 - x1^2 - (x2 - x9)^2 >= 0`, `1 - (x1 - x5)^2 - (x2 - x6)^2 >= 0`,
+/// `1 - (x1 - x7)^2 - (x2 - x8)^2 >= 0`, `1 - (x3 - x5)^2 - (x4 - x6)^2 >= 0`,
+/// `1 - (x3 - x7)^2 - (x4 - x8)^2 >= 0`, `1 - x7^2 - (x8 - x9)^2 >= 0`,
+/// `x1 x4 - x2 x3 >= 0`, `x3 x9 >= 0`, `-x5 x9 >= 0`, `x5 x8 - x6 x7 >= 0`, `x9 >= 0`;
+/// start (1, ..., 1); `f* = -0.8660254038` (`-sqrt(3)/2`) at (0.8841292, 0.4672425,
+/// 0.03742076, 0.9992996, 0.8841292, 0.4672424, 0.03742076, 0.9992996, 0).
+///
+/// Source: Hock & Schittkowski (1981), problem 108; digits from Schittkowski (2009).
+pub fn hs108() -> Result<HsProblem, ModelError> {
+    let lower = [-INF, -INF, -INF, -INF, -INF, -INF, -INF, -INF, 0.0];
+    let (mut m, x) = model("hs108", &lower, &[], &[1.0; 9], Hs108Obj, Class::Quadratic)?;
+    family(&mut m, &x, "c", Hs108Con, Class::Quadratic, &[GE; 13])?;
+    let xs = [
+        0.8841292, 0.4672425, 0.03742076, 0.9992996, 0.8841292, 0.4672424, 0.03742076, 0.9992996,
+        0.0,
+    ];
+    Ok(problem(
+        "hs108",
+        NI,
+        m,
+        -0.8660254038,
+        Some(&xs),
+        hs_source!("108"),
+    ))
+}
+
+block!(
+    /// `x11 + x12 + x13`.
+    Hs116Obj(x, o) {
+        o[0] = x[10] + x[11] + x[12];
+    }
+);
+block!(
+    /// The linear rows of HS116: `x3 - x2`, `x2 - x1`, `1 - 0.002 x7 + 0.002 x8`, and
+    /// `x11 + x12 + x13` (between 50 and 250).
+    Hs116Lin(x, o) {
+        o[0] = x[2] - x[1];
+        o[1] = x[1] - x[0];
+        o[2] = S::cst(1.0) - x[6] * 0.002 + x[7] * 0.002;
+        o[3] = x[10] + x[11] + x[12];
+    }
+);
+block!(
+    /// The bilinear rows of HS116 (the book's g6 to g15).
+    Hs116Con(x, o) {
+        o[0] = x[12] - x[9] * 1.262626 + x[2] * x[9] * 1.231059;
+        o[1] = x[4] - x[1] * 0.03475 - x[1] * x[4] * 0.975 + x[1] * x[1] * 0.00975;
+        o[2] = x[5] - x[2] * 0.03475 - x[2] * x[5] * 0.975 + x[2] * x[2] * 0.00975;
+        o[3] = x[4] * x[6] - x[0] * x[7] - x[3] * x[6] + x[3] * x[7];
+        o[4] = S::cst(1.0)
+            - (x[1] * x[8] + x[4] * x[7] - x[0] * x[7] - x[5] * x[8]) * 0.002
+            - x[4]
+            - x[5];
+        o[5] = x[1] * x[8] - x[2] * x[9] - x[5] * x[8] - x[1] * 500.0
+            + x[5] * 500.0
+            + x[1] * x[9];
+        o[6] = x[1] - 0.9 - (x[1] * x[9] - x[2] * x[9]) * 0.002;
+        o[7] = x[3] - x[0] * 0.03475 - x[0] * x[3] * 0.975 + x[0] * x[0] * 0.00975;
+        o[8] = x[10] - x[7] * 1.262626 + x[0] * x[7] * 1.231059;
+        o[9] = x[11] - x[8] * 1.262626 + x[1] * x[8] * 1.231059;
+    }
+);
+
+/// HS116 (a three-stage membrane separation): `min x11 + x12 + x13` s.t. the linear rows
+/// `x3 - x2 >= 0`, `x2 - x1 >= 0`, `1 - 0.002 x7 + 0.002 x8 >= 0`, `50 <= x11 + x12 + x13 <= 250`
+/// (the book's g4 and g5 as one row) and the bilinear rows
+/// `x13 - 1.262626 x10 + 1.231059 x3 x10 >= 0`,
+/// `x5 - 0.03475 x2 - 0.975 x2 x5 + 0.00975 x2^2 >= 0`,
+/// `x6 - 0.03475 x3 - 0.975 x3 x6 + 0.00975 x3^2 >= 0`,
+/// `x5 x7 - x1 x8 - x4 x7 + x4 x8 >= 0`,
+/// `1 - 0.002 (x2 x9 + x5 x8 - x1 x8 - x6 x9) - x5 - x6 >= 0`,
+/// `x2 x9 - x3 x10 - x6 x9 - 500 x2 + 500 x6 + x2 x10 >= 0`,
+/// `x2 - 0.9 - 0.002 (x2 x10 - x3 x10) >= 0`,
+/// `x4 - 0.03475 x1 - 0.975 x1 x4 + 0.00975 x1^2 >= 0`,
+/// `x11 - 1.262626 x8 + 1.231059 x1 x8 >= 0`, `x12 - 1.262626 x9 + 1.231059 x2 x9 >= 0`;
+/// bounds `0.1 <= x1, x2, x3 <= 1`, `0.0001 <= x4 <= 0.1`, `0.1 <= x5, x6 <= 0.9`,
+/// `0.1 <= x7, x8 <= 1000`, `500 <= x9 <= 1000`, `0.1 <= x10 <= 500`, `1 <= x11 <= 150`,
+/// `0.0001 <= x12, x13 <= 150`; start (0.5, 0.8, 0.9, 0.1, 0.14, 0.5, 489, 80, 650, 450, 150,
+/// 150, 150) (infeasible); `f* = 97.5875096`.
+///
+/// The collection lists `f* = 97.5884089805` at (0.8037703, 0.8999860, 0.9709724, 0.1,
+/// 0.1908154, 0.4605717, 574.0803, 74.08043, 500.0162, 0.1, 20.23413, 77.34755, 0.00673039), a
+/// point that is not a stationary point: Schittkowski's own Fortran of the collection (PROB.FOR,
+/// TP116) flags that solution as not exact (`LEX = .FALSE.`), and as transcribed here it violates
+/// `x5 x7 - x1 x8 - x4 x7 + x4 x8 >= 0` by 2.7e-4. The reference is therefore the local
+/// optimum that Ipopt reaches from the start, 97.5875096 (feasible to 1e-8, its multipliers
+/// verified by the model's KKT check), and no published point is kept (the transcription check
+/// then evaluates the start). SLSQP and `sqp` reach another stationary point from the start,
+/// 97.5910344.
+///
+/// Source: Hock & Schittkowski (1981), problem 116 (as in CUTEst's HS116.SIF, which also
+/// merges g4 and g5 into one ranged row); Schittkowski (2009), problem 116, for the listed
+/// solution and its flag.
+pub fn hs116() -> Result<HsProblem, ModelError> {
+    let lower = [
+        0.1, 0.1, 0.1, 0.0001, 0.1, 0.1, 0.1, 0.1, 500.0, 0.1, 1.0, 0.0001, 0.0001,
+    ];
+    let upper = [
+        1.0, 1.0, 1.0, 0.1, 0.9, 0.9, 1000.0, 1000.0, 1000.0, 500.0, 150.0, 150.0, 150.0,
+    ];
+    let start = [
+        0.5, 0.8, 0.9, 0.1, 0.14, 0.5, 489.0, 80.0, 650.0, 450.0, 150.0, 150.0, 150.0,
+    ];
+    let (mut m, x) = model("hs116", &lower, &upper, &start, Hs116Obj, Class::Linear)?;
+    family(
+        &mut m,
+        &x,
+        "lin",
+        Hs116Lin,
+        Class::Linear,
+        &[GE, GE, GE, (50.0, 250.0)],
+    )?;
+    family(&mut m, &x, "c", Hs116Con, Class::Quadratic, &[GE; 10])?;
+    Ok(problem(
+        "hs116",
+        NI,
+        m,
+        97.5875096,
+        None,
+        "Hock & Schittkowski (1981), problem 116; the listed solution of Schittkowski (2009), \
+         problem 116, is flagged not exact there: optimum measured (see hs116)",
+    ))
+}

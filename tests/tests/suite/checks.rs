@@ -28,10 +28,22 @@ pub fn transcription(name: &str) {
     let (hs, p) = compile(name);
     assert_eq!(hs.name, name);
     assert_eq!(p.name(), name, "model name");
-    let x = hs
-        .published_x
-        .as_ref()
-        .unwrap_or_else(|| panic!("{name}: no published point"));
+    let Some(x) = hs.published_x.as_ref() else {
+        // Only a problem whose listed solution is known not to be exact has none (HS116): its
+        // model must still evaluate at the start, and its source must say so.
+        assert!(
+            hs.source.contains("listed solution"),
+            "{name}: no published point, and the source does not say why: {}",
+            hs.source
+        );
+        let r = p.report(p.start(), None).expect("evaluates at the start");
+        assert!(
+            r.objective.is_finite(),
+            "{name}: f(start) = {}",
+            r.objective
+        );
+        return;
+    };
     assert_eq!(x.len(), p.n(), "{name}: published point length");
     let r = p.report(x, None).expect("evaluates at the published point");
     let err = f_error(r.objective, hs.published_optimum_f);

@@ -66,7 +66,7 @@ hs_suite!(
     hs006, hs007, hs026, hs027, hs039, hs040, hs042, hs046, hs047, hs061, hs063, hs077, hs078,
     hs079, // nonlinear equalities
     hs021, hs024, hs035, hs036, hs037, hs044, hs076, // linear inequalities
-    hs010, hs011, hs012, hs015, hs018, hs022, hs023, hs029, hs034, hs043, hs065,
-    hs100, // nonlinear inequalities
+    hs010, hs011, hs012, hs015, hs018, hs022, hs023, hs029, hs034, hs043, hs065, hs100, hs108,
+    hs116, // nonlinear inequalities
     hs014, hs032, hs071, hs073, // equalities and inequalities
 );
