@@ -117,6 +117,61 @@ pub const KNOWN_FAILURES: &[KnownFailure] = &[
         violation: 3.18e-14,
         reason: "converges to the other stationary point, f = 97.5910347, like SLSQP",
     },
+    KnownFailure {
+        problem: "hs037",
+        solver: "slsqp",
+        status: "not-verified",
+        f: -3455.999907825,
+        violation: 0.0,
+        reason:
+            "reaches the optimum's value, but stops on NLOPT_XTOL_REACHED (a test on the change \
+                 of f or x, not on stationarity) where the model's KKT residual with its estimated \
+                 multipliers is 1.5e-3, above the verification tolerance (issue 17)",
+    },
+    KnownFailure {
+        problem: "hs039",
+        solver: "slsqp",
+        status: "not-verified",
+        f: -1.000000003234,
+        violation: 1.7e-09,
+        reason:
+            "reaches the optimum's value, but stops on NLOPT_FTOL_REACHED (a test on the change \
+                 of f or x, not on stationarity) where the model's KKT residual with its estimated \
+                 multipliers is 6.8e-6, above the verification tolerance (issue 17)",
+    },
+    KnownFailure {
+        problem: "hs040",
+        solver: "slsqp",
+        status: "not-verified",
+        f: -0.2500000002323,
+        violation: 4.3e-10,
+        reason:
+            "reaches the optimum's value, but stops on NLOPT_FTOL_REACHED (a test on the change \
+                 of f or x, not on stationarity) where the model's KKT residual with its estimated \
+                 multipliers is 5.5e-6, above the verification tolerance (issue 17)",
+    },
+    KnownFailure {
+        problem: "hs065",
+        solver: "slsqp",
+        status: "not-verified",
+        f: 0.9535288566596,
+        violation: 1.81e-09,
+        reason:
+            "reaches the optimum's value, but stops on NLOPT_FTOL_REACHED (a test on the change \
+                 of f or x, not on stationarity) where the model's KKT residual with its estimated \
+                 multipliers is 2.6e-6, above the verification tolerance (issue 17)",
+    },
+    KnownFailure {
+        problem: "hs100",
+        solver: "slsqp",
+        status: "not-verified",
+        f: 680.6300574226,
+        violation: 6.44e-09,
+        reason:
+            "reaches the optimum's value, but stops on NLOPT_FTOL_REACHED (a test on the change \
+                 of f or x, not on stationarity) where the model's KKT residual with its estimated \
+                 multipliers is 1.1e-3, above the verification tolerance (issue 17)",
+    },
 ];
 
 /// The known failure of `solver` on `problem`, if listed.
