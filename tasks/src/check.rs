@@ -27,6 +27,10 @@
 //! Collisions between samples of the planner's grid are reported as they are found: the planner
 //! constrains only its samples (aros-facts.md, "Sampled time lets collisions through").
 
+// The checks are written `!(value <= tolerance)` on purpose: a NaN (a corrupted or edited
+// plan) must fail them, which `value > tolerance` would not.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
 use robot_model::distance::point_ellipsoid;
@@ -617,6 +621,7 @@ fn check_sequence(
             }
         }
         // The scene: the plan's scene less what is held, placed objects where they were left.
+        #[allow(clippy::type_complexity)]
         let mut expected: Vec<(String, [f64; 3], [f64; 3], [f64; 3])> = Vec::new();
         for o in &plan.scene {
             if holds.get(&o.name).is_some_and(|h| !h.is_empty()) {
