@@ -543,6 +543,13 @@ fn check_sequence(
             },
         );
         let ix = mov.index;
+        if m.problems.is_empty() {
+            fault(
+                ix,
+                format!("{f}.problems is empty: every movement is made by solved problems"),
+                0.0,
+            );
+        }
         for (p, r) in m.problems.iter().enumerate() {
             if !SUCCESS.contains(&r.status.as_str()) {
                 fault(

@@ -5,13 +5,16 @@ use thiserror::Error;
 /// What went wrong while planning.
 #[derive(Debug, Error)]
 pub enum PlanError {
-    /// A planner setting out of range.
-    #[error("setting `{field}` has the invalid value {value}")]
+    /// A planner setting out of range, named as the scenario file names it, its value in the
+    /// file's unit.
+    #[error("setting `{field}` is {value}, expected {expected}")]
     Setting {
-        /// The setting.
+        /// The setting (`n_t`, `limit_margin_deg`, `target_clearance[0][1]`).
         field: String,
-        /// Its value.
-        value: f64,
+        /// Its value, in the file's unit.
+        value: String,
+        /// The range it must be in.
+        expected: String,
     },
     /// A cost term name that does not exist.
     #[error("problem `{problem}`: unknown cost term `{cost}` (known: {})", crate::costs::names().join(", "))]

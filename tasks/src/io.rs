@@ -133,10 +133,16 @@ pub fn read_plan(path: impl AsRef<Path>) -> Result<Plan, PlanFileError> {
 /// Prefix of the staging folder of an output set inside the output folder.
 pub const STAGING_PREFIX: &str = ".bimanual-staging.";
 
+/// Where `plan` keeps a plan that fails its own check, in the output folder: it is not part
+/// of a new set, and a set that replaces the previous one removes it.
+pub const FAILED_PLAN: &str = "plan.failed.json";
+
 /// Whether `name` is a file of the planner's output set (`plan.json`,
-/// `movement{k}_{kind}.svg`): the files a new set replaces or removes.
+/// `movement{k}_{kind}.svg`, and [`FAILED_PLAN`] of an earlier run): the files a new set
+/// replaces or removes.
 pub fn is_output_file(name: &str) -> bool {
     name == "plan.json"
+        || name == FAILED_PLAN
         || (name.starts_with("movement")
             && name.ends_with(".svg")
             && name["movement".len()..]
@@ -228,4 +234,234 @@ impl Drop for OutputSet {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
     }
+}
+
+/// SHA-256 of `bytes`, as 64 lowercase hex digits.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The robot file `robot` (as the scenario resolved it) named relative to the folder `dir`
+/// where the plan is written (issue 12, item 5), so that `check` finds it from the plan file
+/// wherever it runs; absolute when no relative path exists (another drive). `builtin:aros`
+/// stays as it is.
+pub fn robot_path_from(robot: &str, dir: &Path) -> String {
+    if robot == "builtin:aros" {
+        return robot.to_string();
+    }
+    let (Ok(file), Ok(dir)) = (std::fs::canonicalize(robot), std::fs::canonicalize(dir)) else {
+        return std::path::absolute(robot)
+            .map_or_else(|_| robot.to_string(), |p| p.display().to_string());
+    };
+    let (f, d): (Vec<_>, Vec<_>) = (file.components().collect(), dir.components().collect());
+    let common = f.iter().zip(&d).take_while(|(a, b)| a == b).count();
+    if common == 0 {
+        return file.display().to_string();
+    }
+    let mut rel = PathBuf::new();
+    for _ in common..d.len() {
+        rel.push("..");
+    }
+    for c in &f[common..] {
+        rel.push(c);
+    }
+    rel.display().to_string()
+}
+
+/// Why the robot of a plan cannot be had (issue 12, item 5).
+#[derive(Debug, thiserror::Error)]
+pub enum RobotPinError {
+    /// The robot file cannot be read or is not a valid description.
+    #[error("plan `{plan}`: robot file `{robot}`: {message}")]
+    Robot {
+        /// The plan file.
+        plan: PathBuf,
+        /// The robot file, resolved against the plan's folder.
+        robot: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The robot description is not the one the plan was made with.
+    #[error("plan `{plan}` was made with the robot of SHA-256 {recorded}, but `{robot}` has SHA-256 {found}: the plan is not checked against another robot")]
+    Hash {
+        /// The plan file.
+        plan: PathBuf,
+        /// The robot file (or `builtin:aros`).
+        robot: String,
+        /// The hash the plan records.
+        recorded: String,
+        /// The hash of the description found.
+        found: String,
+    },
+}
+
+/// The robot a plan was made with: `builtin:aros`, or the plan's robot file resolved against
+/// the folder of the plan file `plan_path`; its text must have the SHA-256 the plan records.
+pub fn plan_robot(plan: &Plan, plan_path: &Path) -> Result<robot_model::Robot, RobotPinError> {
+    let (text, name, file) = if plan.robot == "builtin:aros" {
+        (
+            robot_model::AROS_TOML.to_string(),
+            plan.robot.clone(),
+            PathBuf::from(&plan.robot),
+        )
+    } else {
+        let dir = match plan_path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let file = dir.join(&plan.robot);
+        let text = std::fs::read_to_string(&file).map_err(|e| RobotPinError::Robot {
+            plan: plan_path.to_path_buf(),
+            robot: file.clone(),
+            message: format!("cannot read it: {e}"),
+        })?;
+        (text, file.display().to_string(), file)
+    };
+    let found = sha256_hex(text.as_bytes());
+    if found != plan.robot_sha256 {
+        return Err(RobotPinError::Hash {
+            plan: plan_path.to_path_buf(),
+            robot: name,
+            recorded: plan.robot_sha256.clone(),
+            found,
+        });
+    }
+    robot_model::Robot::from_toml_str(&text).map_err(|e| RobotPinError::Robot {
+        plan: plan_path.to_path_buf(),
+        robot: file,
+        message: e.to_string(),
+    })
+}
+
+/// Why a golden file cannot be used (issue 12, item 10): the file and the field at fault.
+#[derive(Debug, thiserror::Error)]
+#[error("golden file `{path}`: {field}{message}")]
+pub struct GoldenFileError {
+    /// The file.
+    pub path: PathBuf,
+    /// The field's path (`tolerances.kkt`, `problems[3].name`) followed by `: `, or empty.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Reads a golden file and validates it: its schema, JSON with no unknown or repeated field,
+/// every tolerance finite and non-negative, every problem named once with a finite objective.
+pub fn read_golden(path: impl AsRef<Path>) -> Result<crate::regress::Golden, GoldenFileError> {
+    use crate::regress::{Golden, GOLDEN_SCHEMA};
+    let path = path.as_ref();
+    let err = |field: &str, message: String| GoldenFileError {
+        path: path.to_path_buf(),
+        field: if field.is_empty() {
+            String::new()
+        } else {
+            format!("`{field}`: ")
+        },
+        message,
+    };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| err("", format!("cannot read it: {e}")))?;
+    let json =
+        |e: serde_json::Error| err("", format!("line {}, column {}: {e}", e.line(), e.column()));
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(json)?;
+    if let Some(s) = v.get("schema").and_then(|s| s.as_str()) {
+        if s != GOLDEN_SCHEMA {
+            return Err(err(
+                "schema",
+                format!("is `{s}`, expected `{GOLDEN_SCHEMA}`"),
+            ));
+        }
+    }
+    // Unknown fields: the record's types accept extra fields, a golden file must not have any.
+    let known = |value: &serde_json::Value, field: &str, keys: &[&str]| {
+        if let Some(o) = value.as_object() {
+            if let Some(k) = o.keys().find(|k| !keys.contains(&k.as_str())) {
+                return Err(err(
+                    field,
+                    format!("unknown field `{k}` (known: {})", keys.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    };
+    known(
+        &v,
+        "",
+        &["schema", "scenario", "solver", "tolerances", "problems"],
+    )?;
+    known(
+        &v["tolerances"],
+        "tolerances",
+        &["objective_rel", "objective_abs", "feasibility", "kkt"],
+    )?;
+    if let Some(ps) = v["problems"].as_array() {
+        for (i, p) in ps.iter().enumerate() {
+            known(
+                p,
+                &format!("problems[{i}]"),
+                &[
+                    "name",
+                    "n",
+                    "m",
+                    "status",
+                    "objective",
+                    "max_violation",
+                    "kkt_residual",
+                ],
+            )?;
+        }
+    }
+    // serde_json keeps the last of a repeated key in a `Value`; the typed parse refuses it.
+    let g: Golden = serde_json::from_str(&text).map_err(json)?;
+    if g.schema != GOLDEN_SCHEMA {
+        return Err(err(
+            "schema",
+            format!("is `{}`, expected `{GOLDEN_SCHEMA}`", g.schema),
+        ));
+    }
+    let t = &g.tolerances;
+    for (f, x) in [
+        ("objective_rel", t.objective_rel),
+        ("objective_abs", t.objective_abs),
+        ("feasibility", t.feasibility),
+        ("kkt", t.kkt),
+    ] {
+        if !(x >= 0.0 && x.is_finite()) {
+            return Err(err(
+                &format!("tolerances.{f}"),
+                format!("is {x}, expected a finite number >= 0"),
+            ));
+        }
+    }
+    if g.problems.is_empty() {
+        return Err(err(
+            "problems",
+            "is empty: a record has at least one problem".into(),
+        ));
+    }
+    for (i, p) in g.problems.iter().enumerate() {
+        if let Some(j) = g.problems[..i].iter().position(|q| q.name == p.name) {
+            return Err(err(
+                &format!("problems[{i}].name"),
+                format!("`{}` is recorded twice (also problems[{j}])", p.name),
+            ));
+        }
+        if !p.objective.is_finite() {
+            return Err(err(
+                &format!("problems[{i}].objective"),
+                format!("is {}, expected a finite number", p.objective),
+            ));
+        }
+        if !(p.max_violation >= 0.0 && p.max_violation.is_finite()) {
+            return Err(err(
+                &format!("problems[{i}].max_violation"),
+                format!("is {}, expected a finite number >= 0", p.max_violation),
+            ));
+        }
+    }
+    Ok(g)
 }

@@ -19,8 +19,12 @@ pub struct Plan {
     pub schema: String,
     /// The scenario's name.
     pub scenario: String,
-    /// The robot file the plan was made with (`builtin:aros` for the shipped one).
+    /// The robot description the plan was made with: `builtin:aros` for the shipped one, else
+    /// its file, relative to the plan file's folder (or absolute).
     pub robot: String,
+    /// SHA-256 of the robot description's text (hex; of the shipped `aros.toml` for
+    /// `builtin:aros`): `bimanual check` refuses a robot whose text has another hash.
+    pub robot_sha256: String,
     /// Table top height in W (mm).
     pub table_height: f64,
     /// The solver's name.

@@ -125,49 +125,174 @@ impl Default for PlannerSettings {
     }
 }
 
+/// Bounds of the number of time steps N_T (issue 12, item 9). Below 2 the trajectory has no
+/// inner sample. Above [`N_T_MAX`] the bounce problems grow beyond what the planner solves in
+/// minutes on the project's 2-core machine: P1b takes 1.6 s at N_T = 100 (BENCHMARKS.md,
+/// "Scaling of movement 1's bounce problem"), about linear in N_T, so N_T = 1000 is about 16 s
+/// per bounce problem and a few minutes for the toy-vehicle task; `bimanual check` resamples at
+/// ten times N_T. A choice of this project.
+pub const N_T_MIN: usize = 2;
+/// See [`N_T_MIN`].
+pub const N_T_MAX: usize = 1000;
+/// Range of the movement duration T_d (s). The paper's movements last 1 s (section 3); the
+/// hand's speed grows as 1/T_d and its jerk as 1/T_d^3, so 0.1 s (ten times the paper's
+/// speeds) to 60 s covers every human-like movement and keeps the measures finite. A choice
+/// of this project.
+pub const TD_RANGE: (f64, f64) = (0.1, 60.0);
+/// Largest number of starts of a bounce problem (each start is a whole solve). A choice of
+/// this project.
+pub const BOUNCE_STARTS_MAX: usize = 1000;
+/// Largest margin inside the joint limits (rad): 0.2 rad (11.5 degrees) of ranges that are 140
+/// to 330 degrees wide (`robot-model/data/aros.toml`). A choice of this project.
+pub const LIMIT_MARGIN_MAX: f64 = 0.2;
+/// Largest sample margin (mm), far beyond the 0.03 mm dip between samples it covers (see
+/// [`PlannerSettings::sample_margin`]). A choice of this project.
+pub const SAMPLE_MARGIN_MAX: f64 = 100.0;
+/// Largest obstacle and target clearance (mm): about the arm's reach (Lu + Ll + Lh = 1044 mm,
+/// `robot-model/data/aros.toml`); a larger clearance keeps every obstacle out of reach. A
+/// choice of this project.
+pub const CLEARANCE_MAX: f64 = 1000.0;
+
+/// Memory the planner takes per row of its largest bounce problem (bytes), measured: the peak
+/// resident size of `bimanual plan scenarios/toy-vehicle.toml` (default settings, 2-core
+/// machine) is 22.7 MB at N_T = 20 and 89.1 MB at N_T = 200 (`/usr/bin/time -f %M`, issue 12),
+/// 0.37 MB more per step of N_T, whose largest bounce problem (P2b) has 507 rows per step:
+/// 730 bytes per row, rounded up.
+pub const BYTES_PER_ROW: f64 = 750.0;
+/// Memory the planner takes besides its rows (bytes): the same measurement's intercept
+/// (15 MB), rounded up.
+pub const BYTES_BASE: f64 = 20e6;
+/// The most memory a plan may be estimated to need (bytes): 4 GiB, a sixth of the project's
+/// 24 GiB machines, which builds and other users share. A choice of this project.
+pub const MEMORY_BOUND: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// An upper bound of the rows of a bounce problem with `n_t` steps in a scene of `objects`
+/// objects: at each step, each sphere of the moving arm and of what it carries
+/// ([`robot_model::N_SPHERES`] + [`crate::expr::MAX_OBJECT_SPHERES`]) against the torso, the
+/// table, every object and each sphere of the idle arm and of what it holds; plus the joints
+/// (9) and the target clearance (one row per sphere of the arm).
+pub fn bounce_rows_bound(n_t: usize, objects: usize) -> usize {
+    let spheres = robot_model::N_SPHERES + crate::expr::MAX_OBJECT_SPHERES;
+    n_t * (spheres * (2 + objects + spheres) + 9 + robot_model::N_SPHERES)
+}
+
+/// The memory (bytes) the planner is estimated to need for `n_t` steps and `objects` objects:
+/// [`BYTES_BASE`] + [`BYTES_PER_ROW`] per row of [`bounce_rows_bound`].
+pub fn memory_estimate(n_t: usize, objects: usize) -> f64 {
+    BYTES_BASE + BYTES_PER_ROW * bounce_rows_bound(n_t, objects) as f64
+}
+
 impl PlannerSettings {
-    /// Checks the settings, naming the field at fault.
+    /// Checks the settings, naming the field at fault as the scenario file names it
+    /// (`n_t`, `limit_margin_deg`, `target_clearance[0][1]`) with its value in the file's
+    /// unit and the range it must be in: a [`PlanError::Setting`].
     pub fn validate(&self) -> Result<(), PlanError> {
-        let bad = |field: &str, value: f64| PlanError::Setting {
+        let bad = |field: &str, value: String, expected: String| PlanError::Setting {
             field: field.to_string(),
             value,
+            expected,
         };
-        if !(self.timing.td > 0.0 && self.timing.td.is_finite()) {
-            return Err(bad("td", self.timing.td));
-        }
+        // 1e-300 as `1e-300`, not as 300 digits.
+        let num = |v: f64| {
+            if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+                format!("{v:e}")
+            } else {
+                format!("{v}")
+            }
+        };
+        let within = |field: &str, v: f64, lo: f64, hi: f64, unit: &str| {
+            if v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(bad(
+                    field,
+                    format!("{}{unit}", num(v)),
+                    format!("{lo}{unit} to {hi}{unit}"),
+                ))
+            }
+        };
+        let (lo, hi) = TD_RANGE;
+        within("td", self.timing.td, lo, hi, " s")?;
         if !(self.timing.tb > 0.0 && self.timing.tb < 1.0) {
-            return Err(bad("tb", self.timing.tb));
+            return Err(bad(
+                "tb",
+                num(self.timing.tb),
+                "a fraction of T_d strictly between 0 and 1".into(),
+            ));
         }
-        if self.n_t < 2 || self.n_t > 10_000 {
-            return Err(bad("n_t", self.n_t as f64));
+        if !(N_T_MIN..=N_T_MAX).contains(&self.n_t) {
+            return Err(bad(
+                "n_t",
+                self.n_t.to_string(),
+                format!("{N_T_MIN} to {N_T_MAX}"),
+            ));
         }
-        for (f, v) in [("delta_pos", self.delta_pos), ("delta_or", self.delta_or)] {
+        for (f, v, unit) in [
+            ("delta_pos", self.delta_pos, " mm^2"),
+            ("delta_or", self.delta_or, ""),
+        ] {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(bad(f, v));
+                return Err(bad(
+                    f,
+                    format!("{}{unit}", num(v)),
+                    "a positive number".into(),
+                ));
             }
         }
-        if !(self.obstacle_clearance >= 0.0 && self.obstacle_clearance.is_finite()) {
-            return Err(bad("obstacle_clearance", self.obstacle_clearance));
+        within(
+            "obstacle_clearance",
+            self.obstacle_clearance,
+            0.0,
+            CLEARANCE_MAX,
+            " mm",
+        )?;
+        if !(self.sample_margin >= 0.0 && self.sample_margin < SAMPLE_MARGIN_MAX) {
+            return Err(bad(
+                "sample_margin",
+                format!("{} mm", num(self.sample_margin)),
+                format!("0 mm to less than {SAMPLE_MARGIN_MAX} mm"),
+            ));
         }
-        if !(self.sample_margin >= 0.0 && self.sample_margin < 100.0) {
-            return Err(bad("sample_margin", self.sample_margin));
+        if !(1..=BOUNCE_STARTS_MAX).contains(&self.bounce_starts) {
+            return Err(bad(
+                "bounce_starts",
+                self.bounce_starts.to_string(),
+                format!("1 to {BOUNCE_STARTS_MAX}"),
+            ));
         }
-        if self.bounce_starts == 0 || self.bounce_starts > 1000 {
-            return Err(bad("bounce_starts", self.bounce_starts as f64));
-        }
-        if !(self.start_spread >= 0.0 && self.start_spread <= std::f64::consts::PI) {
-            return Err(bad("start_spread", self.start_spread));
-        }
-        if !(self.limit_margin >= 0.0 && self.limit_margin < 0.2) {
-            return Err(bad("limit_margin", self.limit_margin));
+        within(
+            "start_spread",
+            self.start_spread,
+            0.0,
+            std::f64::consts::PI,
+            " rad",
+        )?;
+        // The file gives this one in degrees.
+        if !(self.limit_margin >= 0.0 && self.limit_margin < LIMIT_MARGIN_MAX) {
+            return Err(bad(
+                "limit_margin_deg",
+                format!("{} deg", num(self.limit_margin.to_degrees())),
+                format!(
+                    "0 deg to less than {:.2} deg ({LIMIT_MARGIN_MAX} rad)",
+                    LIMIT_MARGIN_MAX.to_degrees()
+                ),
+            ));
         }
         let mut last = 0.0;
-        for &(t, c) in &self.target_clearance {
+        for (k, &(t, c)) in self.target_clearance.iter().enumerate() {
             if !(t > last && t <= 1.0) {
-                return Err(bad("target_clearance.tau_end", t));
+                return Err(bad(
+                    &format!("target_clearance[{k}][0]"),
+                    num(t),
+                    format!("a tau_end above the previous piece's ({last}) and at most 1"),
+                ));
             }
-            if !(c >= 0.0 && c.is_finite()) {
-                return Err(bad("target_clearance.clearance", c));
+            if !(0.0..=CLEARANCE_MAX).contains(&c) {
+                return Err(bad(
+                    &format!("target_clearance[{k}][1]"),
+                    format!("{} mm", num(c)),
+                    format!("0 mm to {CLEARANCE_MAX} mm"),
+                ));
             }
             last = t;
         }

@@ -47,10 +47,12 @@ pub enum ScenarioError {
         message: String,
     },
     /// The robot file is wrong.
-    #[error("{path}: robot: {source}")]
+    #[error("{path}: robot file `{robot}`: {source}")]
     Robot {
         /// The scenario file.
         path: String,
+        /// The robot file, resolved against the scenario's folder.
+        robot: String,
         /// The robot model's error.
         source: robot_model::ModelError,
     },
@@ -202,14 +204,38 @@ fn solver_spec(t: &toml::Table) -> Result<SolverSpec, (String, String)> {
     };
     let names: Vec<String> = spec.sections.keys().cloned().collect();
     for n in names {
-        if let Err(e) = crate::solver_setup::build_solver(&spec, Some(&n)) {
-            let field = match &e {
-                crate::solver_setup::SetupError::Option { option, .. } => {
-                    format!("solver.{n}.{option}")
-                }
-                _ => format!("solver.{n}"),
-            };
-            return Err((field, e.to_string()));
+        let solver = match crate::solver_setup::build_solver(&spec, Some(&n)) {
+            Ok(s) => s,
+            Err(e) => {
+                let field = match &e {
+                    crate::solver_setup::SetupError::Option { option, .. } => {
+                        format!("solver.{n}.{option}")
+                    }
+                    _ => format!("solver.{n}"),
+                };
+                return Err((field, e.to_string()));
+            }
+        };
+        // Ipopt knows its options only when a solve starts: one tiny solve tells, so that a
+        // wrong option is an error of this file, not an unsolved problem (issue 12, item 10).
+        if n.starts_with("ipopt") && solver.available().is_available() {
+            if let Err((option, message)) = crate::solver_setup::probe_options(solver.as_ref()) {
+                // Refused as a set: find the option that is refused on its own.
+                let option = option.or_else(|| {
+                    spec.sections[&n].iter().find_map(|(k, v)| {
+                        let mut one = spec.clone();
+                        one.sections
+                            .insert(n.clone(), toml::Table::from_iter([(k.clone(), v.clone())]));
+                        let s = crate::solver_setup::build_solver(&one, Some(&n)).ok()?;
+                        crate::solver_setup::probe_options(s.as_ref())
+                            .is_err()
+                            .then(|| k.clone())
+                    })
+                });
+                let field =
+                    option.map_or_else(|| format!("solver.{n}"), |o| format!("solver.{n}.{o}"));
+                return Err((field, message));
+            }
         }
     }
     spec.options = spec.sections.get(&spec.name).cloned().unwrap_or_default();
@@ -228,6 +254,8 @@ pub struct Scenario {
     /// The robot file, resolved against the scenario's folder (`builtin:aros` for the shipped
     /// one).
     pub robot_source: String,
+    /// SHA-256 of the robot description's text ([`crate::io::sha256_hex`]).
+    pub robot_sha256: String,
     /// Planner settings.
     pub settings: PlannerSettings,
     /// Cost terms of the final posture problems, with their weights.
@@ -274,15 +302,31 @@ impl Scenario {
             field,
             message,
         };
-        let (robot, robot_source) = if raw.robot == "builtin:aros" {
-            (Robot::aros(), raw.robot.clone())
+        let (robot, robot_source, robot_sha256) = if raw.robot == "builtin:aros" {
+            (
+                Robot::aros(),
+                raw.robot.clone(),
+                crate::io::sha256_hex(robot_model::AROS_TOML.as_bytes()),
+            )
         } else {
             let p = dir.map_or_else(|| PathBuf::from(&raw.robot), |d| d.join(&raw.robot));
-            let robot = Robot::from_file(&p).map_err(|source| ScenarioError::Robot {
+            let robot_err = |source| ScenarioError::Robot {
                 path: path.to_string(),
+                robot: p.display().to_string(),
                 source,
+            };
+            let text = std::fs::read_to_string(&p).map_err(|e| {
+                robot_err(robot_model::ModelError::Io {
+                    path: p.display().to_string(),
+                    message: e.to_string(),
+                })
             })?;
-            (robot, p.display().to_string())
+            let robot = Robot::from_toml_str(&text).map_err(robot_err)?;
+            (
+                robot,
+                p.display().to_string(),
+                crate::io::sha256_hex(text.as_bytes()),
+            )
         };
         let s = &raw.settings;
         let pose_mode = match s.pose_mode.as_str() {
@@ -310,9 +354,17 @@ impl Scenario {
             bounce_starts: s.bounce_starts,
             start_spread: s.start_spread,
         };
-        settings
-            .validate()
-            .map_err(|e| invalid("settings".into(), e.to_string()))?;
+        settings.validate().map_err(|e| match e {
+            crate::PlanError::Setting {
+                field,
+                value,
+                expected,
+            } => invalid(
+                format!("settings.{field}"),
+                format!("is {value}, expected {expected}"),
+            ),
+            e => invalid("settings".into(), e.to_string()),
+        })?;
         let solver = solver_spec(&raw.solver).map_err(|(f, m)| invalid(f, m))?;
         let objects = raw
             .objects
@@ -330,6 +382,22 @@ impl Scenario {
                 ));
             }
         }
+        // The size of the problems, estimated before any is built (issue 12, item 9).
+        let memory = crate::problems::memory_estimate(settings.n_t, objects.len());
+        if memory > crate::problems::MEMORY_BOUND {
+            let gib = |b: f64| b / (1024.0 * 1024.0 * 1024.0);
+            return Err(invalid(
+                "settings.n_t".into(),
+                format!(
+                    "is {} with {} objects: the bounce problems would have up to {} rows and need about {:.1} GiB, above the bound of {:.0} GiB (README, \"Bad input\"); lower n_t or use fewer objects",
+                    settings.n_t,
+                    objects.len(),
+                    crate::problems::bounce_rows_bound(settings.n_t, objects.len()),
+                    gib(memory),
+                    gib(crate::problems::MEMORY_BOUND)
+                ),
+            ));
+        }
         let (costs_final, costs_bounce) =
             cost_terms(&raw, &robot, &objects, &settings, path).map_err(|(f, m)| invalid(f, m))?;
         let movements = raw
@@ -337,7 +405,7 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(i, m)| {
-                movement(m, &objects)
+                movement(m, &objects, &robot)
                     .map_err(|(f, msg)| invalid(format!("movements[{i}].{f}"), msg))
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -400,6 +468,7 @@ impl Scenario {
             path: path.to_string(),
             robot,
             robot_source,
+            robot_sha256,
             settings,
             costs_final,
             costs_bounce,

@@ -237,6 +237,19 @@ impl Planner<'_> {
             evaluations: Some((&r.evals).into()),
         };
         self.progress.done(&row);
+        // A solver that refuses its options has solved nothing: an option error, not an
+        // unsolved problem with a worst row at the start (issue 12, item 10).
+        if r.native_status.contains("Invalid_Option") {
+            return Err(PlanError::Solver {
+                problem: name.to_string(),
+                message: format!(
+                    "{} refuses its options ({}): check the scenario's [solver.{}] section",
+                    self.solver.name(),
+                    r.native_status,
+                    self.solver.name()
+                ),
+            });
+        }
         if !r.status.is_success() {
             let (family, violation) = r
                 .report
@@ -539,6 +552,7 @@ pub fn plan(
         schema: SCHEMA.to_string(),
         scenario: sc.name.clone(),
         robot: sc.robot_source.clone(),
+        robot_sha256: sc.robot_sha256.clone(),
         table_height: robot.table_height,
         solver: solver.name().to_string(),
         settings: SettingsOut {

@@ -159,3 +159,45 @@ pub fn build_solver(spec: &SolverSpec, name: Option<&str>) -> Result<Box<dyn Sol
         }),
     }
 }
+
+/// `(x - 1)^2`, the objective of [`probe_options`].
+struct ProbeObjective;
+
+impl nlp_core::Block for ProbeObjective {
+    fn eval<S: nlp_core::Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        out[0] = (x[0] - 1.0) * (x[0] - 1.0);
+    }
+}
+
+/// Runs `solver` once on a one-variable problem (`min (x - 1)^2`, `0 <= x <= 2`) to find out
+/// whether it takes its options, before any problem of the plan is built (issue 12, item 10):
+/// Ipopt checks its options by name only when a solve starts. Returns the option it rejects
+/// (`None` when the whole set is rejected) and why; `Ok` when the solve ran, whatever its
+/// status otherwise.
+pub fn probe_options(solver: &dyn Solver) -> Result<(), (Option<String>, String)> {
+    let build = || -> Result<nlp_core::Problem, nlp_core::ModelError> {
+        let mut m = nlp_core::Model::new("option-probe");
+        let x = m.variables("x", 1).bounds(0.0, 2.0).start(&[0.5]).add()?;
+        m.objective("f", ProbeObjective).reads(&[x.all()]).add()?;
+        m.compile()
+    };
+    let p = build().map_err(|e| (None, format!("cannot build the probe problem: {e}")))?;
+    match solver.solve(&p, &backends::Start::of(&p), &mut backends::NoObserver) {
+        Err(e) => {
+            let name = match &e {
+                backends::SolverError::InvalidOption { name, .. } => Some(name.clone()),
+                _ => None,
+            };
+            Err((name, e.to_string()))
+        }
+        Ok(r) if r.native_status.contains("Invalid_Option") => Err((
+            None,
+            format!(
+                "{} refuses its options ({})",
+                solver.name(),
+                r.native_status
+            ),
+        )),
+        Ok(_) => Ok(()),
+    }
+}

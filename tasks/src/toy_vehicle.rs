@@ -53,7 +53,8 @@ pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Ellipsoid), P
     }
     let column = column.ok_or_else(|| PlanError::Setting {
         field: "magenta_column".into(),
-        value: f64::NAN,
+        value: "missing".into(),
+        expected: "an object of the toy-vehicle scene".into(),
     })?;
     let theta9 = robot.hand.grip_theta_from_diameter(2.0 * COLUMN[0])?;
     let target = PoseTarget {

@@ -1,113 +1,17 @@
 //! The plan checker and the plan file functions on synthetic plans.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::{entries, plan, GOOD};
 use robot_model::{Arm, Robot};
 use tasks::check::{check_plan, ViolationKind};
 use tasks::io::{read_plan, write_atomic, write_json_atomic, PlanFileError};
-use tasks::plan::{MovementOut, ObjectOut, Plan, SegmentOut, SettingsOut, TargetOut, SCHEMA};
+use tasks::plan::ObjectOut;
 
-/// The left arm from home to a nearby posture (direct or with a bounce), the right arm at home,
-/// the target the final posture's own pose, no objects.
-fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
-    let robot = Robot::aros();
-    let left = robot.arm(Arm::Left);
-    let theta0 = left.home().to_vec();
-    let mut thetaf = theta0.clone();
-    for j in 0..4 {
-        thetaf[j] += delta[j];
-    }
-    let thetab = thetab.map(|b| {
-        let mut v = theta0.clone();
-        for j in 0..4 {
-            v[j] += b[j];
-        }
-        v
-    });
-    let qf: [f64; 11] = thetaf.clone().try_into().unwrap();
-    let pose = left.forward(&qf);
-    let d_ho = 100.0;
-    let x_tar = std::array::from_fn(|i| pose.palm()[i] + d_ho * pose.z7()[i]);
-    let mut p = Plan {
-        schema: SCHEMA.into(),
-        scenario: "synthetic".into(),
-        robot: "builtin:aros".into(),
-        table_height: robot.table_height,
-        solver: "none".into(),
-        settings: SettingsOut {
-            td: 1.0,
-            tb: 0.5,
-            n_t: 20,
-            pose_mode: "equality".into(),
-            obstacle_clearance: 5.0,
-            target_clearance: vec![(0.8, 50.0)],
-            limit_margin: 0.0175,
-            sample_margin: 1.0,
-        },
-        scene: vec![],
-        movements: vec![MovementOut {
-            index: 1,
-            name: "reach".into(),
-            kind: "return_home".into(),
-            arm: "left".into(),
-            object: None,
-            exempt: vec![],
-            scene: vec![],
-            carried: None,
-            idle_carried: None,
-            idle_posture: robot.arm(Arm::Right).home().to_vec(),
-            segments: vec![SegmentOut {
-                t_start: 0.0,
-                td: 1.0,
-                tb: 0.5,
-                theta0,
-                thetaf,
-                thetab,
-                target: Some(TargetOut {
-                    x_tar,
-                    z_tar: pose.x7(),
-                    d_ho,
-                }),
-            }],
-            problems: vec![],
-            times: vec![],
-            right: vec![],
-            left: vec![],
-            hand_path: vec![],
-        }],
-    };
-    fill_samples(&mut p.movements[0], 20);
-    p
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::scratch("check", name)
 }
-
-/// The samples of a one-segment movement as the planner writes them (from the segment).
-fn fill_samples(m: &mut MovementOut, n_t: usize) {
-    let robot = Robot::aros();
-    let arm = if m.arm == "left" {
-        Arm::Left
-    } else {
-        Arm::Right
-    };
-    let s = &m.segments[0];
-    let q0: [f64; 11] = s.theta0.clone().try_into().unwrap();
-    let qf: [f64; 11] = s.thetaf.clone().try_into().unwrap();
-    let qb: [f64; 11] = s.thetab.clone().map_or(q0, |b| b.try_into().unwrap());
-    let taus: Vec<f64> = (0..=n_t).map(|i| i as f64 / n_t as f64).collect();
-    let qs = tasks::trajectory::sample_postures(&q0, &qf, &qb, s.tb, &taus);
-    m.times = taus.iter().map(|t| s.t_start + t * s.td).collect();
-    m.hand_path = qs
-        .iter()
-        .map(|q| robot.arm(arm).forward(q).frames[7].p)
-        .collect();
-    let moving: Vec<Vec<f64>> = qs.iter().map(|q| q.to_vec()).collect();
-    let idle = vec![m.idle_posture.clone(); taus.len()];
-    (m.left, m.right) = if arm == Arm::Left {
-        (moving, idle)
-    } else {
-        (idle, moving)
-    };
-}
-
-const GOOD: [f64; 4] = [-0.3, 0.0, 0.0, -0.3];
 
 #[test]
 fn a_known_good_movement_passes() {
@@ -243,22 +147,6 @@ fn a_malformed_plan_is_an_error_naming_the_field() {
     let mut p = plan(GOOD, None);
     p.settings.n_t = 0;
     assert!(check_plan(&p, &robot).is_err());
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("tasks-check-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn entries(d: &std::path::Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 struct Unserialisable;

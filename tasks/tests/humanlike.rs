@@ -1,67 +1,11 @@
 //! Human-likeness measures on synthetic movements.
 #![allow(clippy::unwrap_used)]
 
-use robot_model::{Arm, Robot};
-use tasks::humanlike::{humanlike, normalised_jerk, peaks};
-use tasks::plan::{MovementOut, Plan, SegmentOut, SettingsOut, SCHEMA};
+mod common;
 
-/// The left arm from home by `delta` on joints 1-4, with an optional bounce posture, the right
-/// arm at home.
-fn plan(delta: [f64; 4], bounce: Option<[f64; 4]>) -> Plan {
-    let robot = Robot::aros();
-    let theta0 = robot.arm(Arm::Left).home().to_vec();
-    let off = |d: [f64; 4]| -> Vec<f64> {
-        let mut v = theta0.clone();
-        for j in 0..4 {
-            v[j] += d[j];
-        }
-        v
-    };
-    Plan {
-        schema: SCHEMA.into(),
-        scenario: "synthetic".into(),
-        robot: "builtin:aros".into(),
-        table_height: robot.table_height,
-        solver: "none".into(),
-        settings: SettingsOut {
-            td: 1.0,
-            tb: 0.5,
-            n_t: 20,
-            pose_mode: "equality".into(),
-            obstacle_clearance: 5.0,
-            target_clearance: vec![(0.8, 50.0)],
-            limit_margin: 0.0,
-            sample_margin: 1.0,
-        },
-        scene: vec![],
-        movements: vec![MovementOut {
-            index: 1,
-            name: "reach".into(),
-            kind: "reach_to_grasp".into(),
-            arm: "left".into(),
-            object: None,
-            exempt: vec![],
-            scene: vec![],
-            carried: None,
-            idle_carried: None,
-            idle_posture: robot.arm(Arm::Right).home().to_vec(),
-            segments: vec![SegmentOut {
-                t_start: 0.0,
-                td: 1.0,
-                tb: 0.5,
-                thetaf: off(delta),
-                thetab: bounce.map(off),
-                theta0: theta0.clone(),
-                target: None,
-            }],
-            problems: vec![],
-            times: vec![],
-            right: vec![],
-            left: vec![],
-            hand_path: vec![],
-        }],
-    }
-}
+use common::plan;
+use robot_model::Robot;
+use tasks::humanlike::{humanlike, normalised_jerk, peaks};
 
 #[test]
 fn a_direct_movement_is_bell_shaped_and_synchronous() {

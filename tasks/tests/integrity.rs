@@ -2,32 +2,16 @@
 //! by `check` at every sample; every start posture is checked; the CLI loses no result.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::{entries, exe, plan as synthetic, run, stderr, GOOD};
 use robot_model::{Arm, Robot};
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
 use tasks::check::ViolationKind;
 use tasks::scenario::{Scenario, ScenarioError};
 use tasks::sequence::{plan, Quiet};
 use tasks::PlanError;
-
-fn exe() -> &'static str {
-    env!("CARGO_BIN_EXE_bimanual")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tasks-integrity-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(exe()).args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// The palm point of `arm` at home.
 fn home_palm(arm: Arm) -> [f64; 3] {
@@ -87,7 +71,7 @@ fn an_object_around_the_idle_hand_is_refused_before_solving() {
     );
     assert!(message.contains("mm inside object `blob`"), "{message}");
     // The CLI: exit 1 before any solve, the file and the field named, nothing written.
-    let d = scratch("idle");
+    let d = common::scratch("integrity", "idle");
     let f = d.join("idle.toml");
     std::fs::write(&f, &text).unwrap();
     let out = d.join("out");
@@ -216,8 +200,8 @@ fn an_explicit_start_inside_the_other_arm_is_refused() {
 // Item 1, the check: the idle arm is checked at every sample against the scene.
 #[test]
 fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
-    let d = scratch("check-idle");
-    let p = synthetic_plan();
+    let d = common::scratch("integrity", "check-idle");
+    let p = synthetic(GOOD, None);
     let mut bad = p.clone();
     bad.movements[0].scene.push(tasks::plan::ObjectOut {
         name: "blob".into(),
@@ -248,106 +232,11 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// The left arm from home to a nearby posture, the right arm idle at home, no objects (the
-/// plan of `tests/check.rs`).
-fn synthetic_plan() -> tasks::plan::Plan {
-    use tasks::plan::*;
-    let robot = Robot::aros();
-    let left = robot.arm(Arm::Left);
-    let theta0 = left.home().to_vec();
-    let mut thetaf = theta0.clone();
-    thetaf[0] -= 0.3;
-    thetaf[3] -= 0.3;
-    let qf: [f64; 11] = thetaf.clone().try_into().unwrap();
-    let pose = left.forward(&qf);
-    let x_tar = std::array::from_fn(|i| pose.palm()[i] + 100.0 * pose.z7()[i]);
-    let seg = SegmentOut {
-        t_start: 0.0,
-        td: 1.0,
-        tb: 0.5,
-        theta0,
-        thetaf,
-        thetab: None,
-        target: Some(TargetOut {
-            x_tar,
-            z_tar: pose.x7(),
-            d_ho: 100.0,
-        }),
-    };
-    let idle = robot.arm(Arm::Right).home().to_vec();
-    let mut m = MovementOut {
-        index: 1,
-        name: "reach".into(),
-        kind: "return_home".into(),
-        arm: "left".into(),
-        object: None,
-        exempt: vec![],
-        scene: vec![],
-        carried: None,
-        idle_carried: None,
-        idle_posture: idle,
-        segments: vec![seg],
-        problems: vec![],
-        times: vec![],
-        right: vec![],
-        left: vec![],
-        hand_path: vec![],
-    };
-    fill_samples(&mut m, 20);
-    Plan {
-        schema: SCHEMA.into(),
-        scenario: "synthetic".into(),
-        robot: "builtin:aros".into(),
-        table_height: robot.table_height,
-        solver: "none".into(),
-        settings: SettingsOut {
-            td: 1.0,
-            tb: 0.5,
-            n_t: 20,
-            pose_mode: "equality".into(),
-            obstacle_clearance: 5.0,
-            target_clearance: vec![(0.8, 50.0)],
-            limit_margin: 0.0175,
-            sample_margin: 0.5,
-        },
-        scene: vec![],
-        movements: vec![m],
-    }
-}
-
-/// The samples of a one-segment movement as the planner writes them.
-fn fill_samples(m: &mut tasks::plan::MovementOut, n_t: usize) {
-    let robot = Robot::aros();
-    let arm = if m.arm == "left" {
-        Arm::Left
-    } else {
-        Arm::Right
-    };
-    let s = &m.segments[0];
-    let q0: [f64; 11] = s.theta0.clone().try_into().unwrap();
-    let qf: [f64; 11] = s.thetaf.clone().try_into().unwrap();
-    let qb: [f64; 11] = s.thetab.clone().map_or(q0, |b| b.try_into().unwrap());
-    let taus: Vec<f64> = (0..=n_t).map(|i| i as f64 / n_t as f64).collect();
-    let qs = tasks::trajectory::sample_postures(&q0, &qf, &qb, s.tb, &taus);
-    m.times = taus.iter().map(|t| s.t_start + t * s.td).collect();
-    m.hand_path = qs
-        .iter()
-        .map(|q| robot.arm(arm).forward(q).frames[7].p)
-        .collect();
-    let moving: Vec<Vec<f64>> = qs.iter().map(|q| q.to_vec()).collect();
-    let idle = vec![m.idle_posture.clone(); taus.len()];
-    (m.left, m.right) = if arm == Arm::Left {
-        (moving, idle)
-    } else {
-        (idle, moving)
-    };
-}
-
 // Item 3: the recorded samples are compared with the segments.
 #[test]
 fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     let robot = Robot::aros();
-    let good = synthetic_plan();
+    let good = synthetic(GOOD, None);
     assert!(tasks::check::check_plan(&good, &robot).unwrap().passed());
     // The idle right arm's theta_2 at sample 5 turned 1.5 rad down in the recorded samples
     // only: the segments and the idle posture are unchanged.
@@ -382,7 +271,7 @@ fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     assert!((v.amount - 340.0).abs() < 1e-9, "{v:?}");
     assert_eq!(report.violations.len(), 3, "{report}");
     // Through the CLI: exit 1, the sample named.
-    let d = scratch("samples");
+    let d = common::scratch("integrity", "samples");
     let f = d.join("plan.json");
     tasks::io::write_json_atomic(&f, &bad).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
@@ -476,7 +365,7 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     let e = tasks::check::check_plan(&dup, &robot).unwrap_err();
     assert_eq!(e.field, "movements[1].index");
     // Through the CLI: exit 1 and the fault printed.
-    let d = scratch("sequence");
+    let d = common::scratch("integrity", "sequence");
     let f = d.join("plan.json");
     tasks::io::write_json_atomic(&f, &cut).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
@@ -491,20 +380,10 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-fn files(d: &std::path::Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
-
-// Item 6: a closed stdout: no panic, the files written, the command's own exit code.
 #[test]
 fn a_closed_stdout_loses_nothing_and_panics_nowhere() {
     use std::process::Stdio;
-    let d = scratch("pipe");
+    let d = common::scratch("integrity", "pipe");
     let f = d.join("one.toml");
     std::fs::write(&f, one_reach("", "")).unwrap();
     let out = d.join("out");
@@ -521,7 +400,7 @@ fn a_closed_stdout_loses_nothing_and_panics_nowhere() {
     let o = closed(&["plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
-    let written = files(&out);
+    let written = entries(&out);
     assert!(written.contains(&"plan.json".to_string()), "{written:?}");
     assert!(
         written.contains(&"movement1_joints.svg".to_string()),
@@ -540,7 +419,7 @@ fn a_closed_stdout_loses_nothing_and_panics_nowhere() {
 // Item 7: the output folder is checked before solving; the output set is replaced whole.
 #[test]
 fn an_unwritable_output_folder_is_refused_before_solving() {
-    let d = scratch("out-file");
+    let d = common::scratch("integrity", "out-file");
     let f = d.join("one.toml");
     std::fs::write(&f, one_reach("", "")).unwrap();
     let file = d.join("a_file");
@@ -561,7 +440,7 @@ fn an_unwritable_output_folder_is_refused_before_solving() {
 
 #[test]
 fn a_new_output_set_replaces_the_old_one_whole() {
-    let d = scratch("out-set");
+    let d = common::scratch("integrity", "out-set");
     let f = d.join("one.toml");
     std::fs::write(&f, one_reach("", "")).unwrap();
     let out = d.join("out");
@@ -594,7 +473,7 @@ fn a_new_output_set_replaces_the_old_one_whole() {
         "old plan"
     );
     assert_eq!(
-        files(&out),
+        entries(&out),
         [
             "movement1_joints.svg",
             "movement5_scene.svg",
@@ -606,7 +485,7 @@ fn a_new_output_set_replaces_the_old_one_whole() {
     // file is left alone.
     let o = run(&["plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let left: Vec<String> = files(&out)
+    let left: Vec<String> = entries(&out)
         .into_iter()
         .filter(|n| n != "view.html")
         .collect();
@@ -670,4 +549,352 @@ fn each_solver_takes_its_own_options() {
         .map(|l| l.split_whitespace().next().unwrap_or("").to_string())
         .collect();
     assert_eq!(listed, backends::SOLVER_NAMES);
+}
+
+// Item 5: the robot a plan was made with is pinned by its hash and found from the plan file.
+#[test]
+fn a_plan_is_checked_only_against_the_robot_it_was_made_with() {
+    let d = common::scratch("integrity", "robot");
+    std::fs::create_dir_all(d.join("robots")).unwrap();
+    std::fs::create_dir_all(d.join("scenarios")).unwrap();
+    let robot = d.join("robots/arm.toml");
+    std::fs::write(&robot, robot_model::AROS_TOML).unwrap();
+    let sc = d.join("scenarios/one.toml");
+    std::fs::write(&sc, one_reach("robot = \"../robots/arm.toml\"", "")).unwrap();
+    let out = d.join("out");
+    let o = run(&["plan", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The plan names the file from its own folder, with the hash of its text.
+    let plan_file = out.join("plan.json");
+    let p = tasks::io::read_plan(&plan_file).unwrap();
+    assert_eq!(p.robot, "../robots/arm.toml");
+    assert_eq!(
+        p.robot_sha256,
+        tasks::io::sha256_hex(robot_model::AROS_TOML.as_bytes())
+    );
+    // `check` run from another folder finds it.
+    let check_from = |dir: &std::path::Path| {
+        Command::new(exe())
+            .current_dir(dir)
+            .args(["check", plan_file.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let o = check_from(std::path::Path::new("/"));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The robot file edited (a wrist sphere 1 mm larger): refused, both hashes and both files
+    // named.
+    let edited = robot_model::AROS_TOML.replace("wrist = 60.0", "wrist = 61.0");
+    assert_ne!(edited, robot_model::AROS_TOML);
+    std::fs::write(&robot, &edited).unwrap();
+    let o = check_from(&d);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains(&p.robot_sha256), "{e}");
+    assert!(e.contains(&tasks::io::sha256_hex(edited.as_bytes())), "{e}");
+    assert!(e.contains("plan.json") && e.contains("arm.toml"), "{e}");
+    assert!(e.contains("not checked against another robot"), "{e}");
+    // The robot file gone: an error naming it, once.
+    std::fs::remove_file(&robot).unwrap();
+    let o = check_from(&d);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("arm.toml") && e.matches("os error 2").count() == 1,
+        "{e}"
+    );
+    // A plan of the shipped robot whose hash was changed is refused too.
+    let mut q = synthetic(GOOD, None);
+    q.robot_sha256 = "0".repeat(64);
+    let f = d.join("builtin.json");
+    tasks::io::write_json_atomic(&f, &q).unwrap();
+    let o = run(&["check", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("`builtin:aros` has SHA-256"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// `[settings]` followed by `settings`, then the one-reach scenario.
+fn with_settings(settings: &str) -> String {
+    one_reach(&format!("[settings]\n{settings}\n"), "")
+}
+
+// Item 9: bounds on sizes and values, each naming the field in the file's units.
+#[test]
+fn sizes_and_values_beyond_their_bounds_are_refused() {
+    let field = |text: &str| invalid(Scenario::from_str_at(text, "b.toml", None).unwrap_err());
+    let (f, m) = field(&with_settings("n_t = 10000"));
+    assert_eq!(
+        (f.as_str(), m.as_str()),
+        ("settings.n_t", "is 10000, expected 2 to 1000")
+    );
+    // The largest N_T is accepted in a small scene.
+    let sc = Scenario::from_str_at(&with_settings("n_t = 1000"), "b.toml", None).unwrap();
+    assert_eq!(sc.settings.n_t, 1000);
+    // ... and refused in a scene of 312 objects, for its estimated memory.
+    let mut balls = String::new();
+    for i in 0..8 {
+        for j in 0..39 {
+            balls.push_str(&format!(
+                "[[objects]]\nname = \"ball{i}_{j}\"\nshape = \"ellipsoid\"\ncentre = [{}, {}, -550.0]\nsemi_axes = [10.0, 10.0, 10.0]\n",
+                1200 + 100 * i,
+                -1900 + 100 * j
+            ));
+        }
+    }
+    let crowded = one_reach("[settings]\nn_t = 1000\n", &balls);
+    let (f, m) = field(&crowded);
+    assert_eq!(f, "settings.n_t");
+    let rows = tasks::problems::bounce_rows_bound(1000, 313);
+    assert!(
+        m.starts_with(&format!(
+            "is 1000 with 313 objects: the bounce problems would have up to {rows} rows and need about"
+        )) && m.contains("GiB, above the bound of 4 GiB"),
+        "{m}"
+    );
+    // The same scene at the default N_T is fine.
+    assert!(Scenario::from_str_at(&one_reach("", &balls), "b.toml", None).is_ok());
+    // Durations: positive and within 0.1 s to 60 s, said in seconds.
+    let (f, m) = field(&with_settings("td = 1e-300"));
+    assert_eq!(
+        (f.as_str(), m.as_str()),
+        ("settings.td", "is 1e-300 s, expected 0.1 s to 60 s")
+    );
+    let (f, _) = field(&with_settings("td = -1.0"));
+    assert_eq!(f, "settings.td");
+    let (f, _) = field(&with_settings("tb = 1.0"));
+    assert_eq!(f, "settings.tb");
+    // Positions: an object 4.4 m under the table top, one 10 km away, a target out of reach.
+    let (f, m) = field(&one_reach("", &blob("deep", [500.0, 0.0, -5000.0])));
+    assert_eq!(f, "objects[1]");
+    assert!(
+        m.contains("4400.0 mm under the table top (z = -600 mm)"),
+        "{m}"
+    );
+    let (f, m) = field(&one_reach("", &blob("far", [1e7, 0.0, -500.0])));
+    assert_eq!(f, "objects[1]");
+    assert!(m.contains("outside the workspace"), "{m}");
+    let carry = one_reach("", "").replace(
+        "grip = { offset = -60.0, x7 = \"down\" }",
+        "grip = { offset = -60.0, x7 = \"down\" }\n[[movements]]\nname = \"carry\"\narm = \"left\"\nkind = \"transport\"\nobject = \"column\"\nto = [400.0, 150.0, -900.0]",
+    );
+    let (f, m) = field(&carry);
+    assert_eq!(f, "movements[1].to");
+    assert!(m.contains("under the table top"), "{m}");
+    // `check` has the same bounds.
+    let robot = Robot::aros();
+    let mut p = synthetic(GOOD, None);
+    p.settings.n_t = 100_000;
+    let e = tasks::check::check_plan(&p, &robot).unwrap_err();
+    assert_eq!(e.to_string(), "settings.n_t is 100000, expected 2 to 1000");
+    let mut p = synthetic(GOOD, None);
+    p.movements[0].segments[0].td = 1e-300;
+    let e = tasks::check::check_plan(&p, &robot).unwrap_err();
+    assert_eq!(e.field, "movements[0].segments[0].td");
+}
+
+// Item 9: `plan` checks its plan as `check` does, whatever N_T, and fails with it.
+#[test]
+fn plan_fails_when_its_plan_fails_the_check() {
+    let d = common::scratch("integrity", "self-check");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let toy = std::fs::read_to_string(root.join("scenarios/toy-vehicle.toml")).unwrap();
+    assert!(toy.contains("\nn_t = 20 "));
+    let sc = d.join("coarse.toml");
+    std::fs::write(&sc, toy.replace("\nn_t = 20 ", "\nn_t = 2 ")).unwrap();
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("plan.json"), "the previous plan").unwrap();
+    let o = run(&["plan", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("error: the plan fails its check ("), "{e}");
+    assert!(e.contains("N_T = 2): nothing in"), "{e}");
+    // The report names the collision (the fingers inside the column in movement 1).
+    let report = common::stdout(&o);
+    assert!(
+        report.contains(
+            "movement 1 at t = 0.8000 s: Collision: sphere `left.f1_tip` into `magenta_column`"
+        ),
+        "{report}"
+    );
+    // The previous set is left alone; the failed plan is kept beside it, and `check` agrees.
+    assert_eq!(entries(&out), ["plan.failed.json", "plan.json"]);
+    assert_eq!(
+        std::fs::read_to_string(out.join("plan.json")).unwrap(),
+        "the previous plan"
+    );
+    let failed = out.join("plan.failed.json");
+    let o = run(&["check", failed.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+// A movement without any problem is not a plan's movement.
+#[test]
+fn check_refuses_a_movement_without_problems() {
+    let mut p = synthetic(GOOD, None);
+    assert!(tasks::check::check_plan(&p, &Robot::aros())
+        .unwrap()
+        .passed());
+    p.movements[0].problems.clear();
+    let report = tasks::check::check_plan(&p, &Robot::aros()).unwrap();
+    assert!(!report.passed());
+    let faults: Vec<&str> = report.violations.iter().map(|v| v.what.as_str()).collect();
+    assert_eq!(
+        faults,
+        ["movements[0].problems is empty: every movement is made by solved problems"]
+    );
+    let d = common::scratch("integrity", "no-problems");
+    let f = d.join("plan.json");
+    tasks::io::write_json_atomic(&f, &p).unwrap();
+    assert_eq!(run(&["check", f.to_str().unwrap()]).status.code(), Some(1));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+// Item 10: each message once, naming the file and the field in the file's units; exit codes.
+#[test]
+fn messages_say_what_is_wrong_once_and_exit_codes_hold() {
+    let d = common::scratch("integrity", "messages");
+    let path = |name: &str| d.join(name).to_str().unwrap().to_string();
+    let fails = |args: &[&str], code: i32| {
+        let o = run(args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {e}");
+        assert!(!e.contains("panicked"), "{e}");
+        e
+    };
+    // Missing files: the OS's reason once.
+    let e = fails(&["plan", &path("none.toml")], 1);
+    assert_eq!(
+        e,
+        format!(
+            "error: cannot read scenario `{}`: No such file or directory (os error 2)\n",
+            path("none.toml")
+        )
+    );
+    let e = fails(&["check", &path("none.json")], 1);
+    assert_eq!(e.matches("os error 2").count(), 1, "{e}");
+    std::fs::write(d.join("r.toml"), one_reach("robot = \"nowhere.toml\"", "")).unwrap();
+    let e = fails(&["plan", &path("r.toml")], 1);
+    assert_eq!(e.matches("os error 2").count(), 1, "{e}");
+    assert!(
+        e.contains("robot file `") && e.contains("nowhere.toml"),
+        "{e}"
+    );
+    // Settings: the field path and the file's unit (degrees where the file says degrees).
+    std::fs::write(d.join("s.toml"), with_settings("limit_margin_deg = 20")).unwrap();
+    let e = fails(&["plan", &path("s.toml")], 1);
+    assert_eq!(
+        e,
+        format!(
+            "error: {}: `settings.limit_margin_deg`: is 20 deg, expected 0 deg to less than 11.46 deg (0.2 rad)\n",
+            path("s.toml")
+        )
+    );
+    // An Ipopt option Ipopt does not know, and one it refuses only when the solve starts: an
+    // error of the file's option, before anything is solved.
+    for (option, field) in [
+        ("foo_bar = 1.0", "solver.ipopt.foo_bar"),
+        (
+            "tol = 1e-7\nlinear_solver = \"ma57\"",
+            "solver.ipopt.linear_solver",
+        ),
+    ] {
+        let text = one_reach(
+            &format!("[solver]\nname = \"ipopt\"\n[solver.ipopt]\n{option}\n"),
+            "",
+        );
+        let (f, m) = invalid(Scenario::from_str_at(&text, "o.toml", None).unwrap_err());
+        assert_eq!(f, field, "{m}");
+        std::fs::write(d.join("o.toml"), &text).unwrap();
+        let e = fails(&["plan", &path("o.toml"), "--out", &path("o-out")], 1);
+        assert!(
+            e.starts_with(&format!("error: {}: `{field}`: ", path("o.toml"))),
+            "{e}"
+        );
+        assert!(!e.contains("not solved") && !e.contains("worst"), "{e}");
+    }
+    assert!(!d.join("o-out").join("plan.json").exists());
+    // An object the hand cannot open around: the movement and the object named.
+    let wide = one_reach("", "").replace("diameter = 90.0", "diameter = 400.0");
+    let (f, m) = invalid(Scenario::from_str_at(&wide, "w.toml", None).unwrap_err());
+    assert_eq!(f, "movements[0].object");
+    assert_eq!(
+        m,
+        "movement `reach` cannot grasp object `column`: its diameter 400 mm is wider than the hand opens (285.7 mm)"
+    );
+    // Usage errors exit 2 (clap's), other errors 1, and no input makes a panic (101).
+    fails(&["frobnicate"], 2);
+    fails(&["plan"], 2);
+    fails(&["plan", &path("s.toml"), "--starts", "many"], 2);
+    fails(&["check", d.to_str().unwrap()], 1);
+    fails(&["check", "/dev/null"], 1);
+    fails(&["plan", "/dev/null"], 1);
+    std::fs::write(d.join("one.toml"), one_reach("", "")).unwrap();
+    fails(&["plan", &path("one.toml"), "--starts", "0"], 1);
+    // Golden files: negative or repeated tolerances and repeated problems are refused, naming
+    // the file and the field, before anything is solved.
+    let good = serde_json::json!({
+        "schema": "bimanual-golden/1", "scenario": "one", "solver": "sqp",
+        "tolerances": {"objective_rel": 1e-6, "objective_abs": 1e-9, "feasibility": 1e-6, "kkt": 1e-6},
+        "problems": [{"name": "P1a", "n": 7, "m": 381, "status": "optimal", "objective": 1.0},
+                     {"name": "P1b", "n": 9, "m": 7960, "status": "optimal", "objective": 0.2}]
+    });
+    let g = d.join("golden.json");
+    let golden = |v: &serde_json::Value| {
+        std::fs::write(&g, serde_json::to_string_pretty(v).unwrap()).unwrap();
+        tasks::io::read_golden(&g)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    assert_eq!(golden(&good), Ok(()));
+    let mut neg = good.clone();
+    neg["tolerances"]["kkt"] = serde_json::json!(-1e-6);
+    let e = golden(&neg).unwrap_err();
+    assert_eq!(
+        e,
+        format!(
+            "golden file `{}`: `tolerances.kkt`: is -0.000001, expected a finite number >= 0",
+            g.display()
+        )
+    );
+    let mut dup = good.clone();
+    dup["problems"][1]["name"] = serde_json::json!("P1a");
+    let e = golden(&dup).unwrap_err();
+    assert!(
+        e.ends_with("`problems[1].name`: `P1a` is recorded twice (also problems[0])"),
+        "{e}"
+    );
+    let mut unknown = good.clone();
+    unknown["tolerances"]["objective"] = serde_json::json!(1.0);
+    assert!(golden(&unknown)
+        .unwrap_err()
+        .contains("`tolerances`: unknown field `objective`"));
+    // A key written twice in the file.
+    let twice = serde_json::to_string_pretty(&good)
+        .unwrap()
+        .replace("\"kkt\": 1e-6", "\"kkt\": 1e-6, \"kkt\": 1.0");
+    std::fs::write(&g, &twice).unwrap();
+    let e = tasks::io::read_golden(&g).unwrap_err().to_string();
+    assert!(e.contains("duplicate field `kkt`"), "{e}");
+    // Through the CLI: exit 1, before any solve.
+    golden(&dup).unwrap_err();
+    let o = run(&[
+        "regress",
+        &path("one.toml"),
+        "--golden",
+        g.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("recorded twice") && !stderr(&o).contains("solving"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_dir_all(&d).unwrap();
 }

@@ -1,8 +1,10 @@
 //! The plots of a synthetic plan: the files exist, are SVG and carry their labels.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
 use robot_model::{Arm, Robot};
-use tasks::plan::{CarriedOut, MovementOut, ObjectOut, Plan, SegmentOut, SettingsOut, SCHEMA};
+use tasks::plan::{CarriedOut, MovementOut, ObjectOut, Plan, SegmentOut};
 use tasks::plots::write_plots;
 
 /// The left arm from home with a bounce, carrying a column, the blue column and a plate in
@@ -24,23 +26,8 @@ fn plan() -> Plan {
         semi_axes,
         euler,
     };
+    // The synthetic plan's robot and settings, with this movement.
     Plan {
-        schema: SCHEMA.into(),
-        scenario: "synthetic".into(),
-        robot: "builtin:aros".into(),
-        table_height: t,
-        solver: "none".into(),
-        settings: SettingsOut {
-            td: 1.0,
-            tb: 0.5,
-            n_t: 20,
-            pose_mode: "equality".into(),
-            obstacle_clearance: 5.0,
-            target_clearance: vec![(0.8, 50.0)],
-            limit_margin: 0.0,
-            sample_margin: 1.0,
-        },
-        scene: vec![],
         movements: vec![MovementOut {
             index: 3,
             name: "transport".into(),
@@ -93,6 +80,7 @@ fn plan() -> Plan {
             left: vec![],
             hand_path: vec![],
         }],
+        ..common::plan(common::GOOD, None)
     }
 }
 

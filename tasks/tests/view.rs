@@ -74,6 +74,9 @@ name = "small"
 robot = "builtin:aros"
 [settings]
 n_t = 7
+# At this coarse N_T the default 0.5 mm lets the hand dip 1.6 mm into the table between
+# samples, and `plan` refuses a plan that fails its check (issue 12, item 9).
+sample_margin = 2.0
 [solver]
 name = "sqp"
 [[objects]]

@@ -210,11 +210,48 @@ impl Progress for Printer {
     }
 }
 
+/// Exit codes (README, "Bad input"): 0 success, 1 an error or a failed check, 2 a usage error
+/// (clap's own). A panic would be a bug: it is caught and reported as an internal error with
+/// exit code 1, never Rust's 101.
 fn main() {
-    if let Err(e) = run(Cli::parse()) {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
+    // The default hook would print the panic first; the message below says it once.
+    std::panic::set_hook(Box::new(|_| {}));
+    let cli = Cli::parse();
+    let code = match std::panic::catch_unwind(move || run(cli)) {
+        Ok(Ok(())) => 0,
+        Ok(Err(e)) => {
+            eprintln!("error: {}", message(&e));
+            1
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            eprintln!("error: internal error (a bug of bimanual, please report it): {what}");
+            1
+        }
+    };
+    std::process::exit(code);
+}
+
+/// The error and its causes, each said once: a cause whose text its parent's message already
+/// holds (`cannot read x: No such file (os error 2)` over `No such file (os error 2)`) is not
+/// repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
     }
+    out
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -270,8 +307,7 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
         } => {
             let p = tasks::io::read_plan(&plan)?;
-            let robot = tasks::view::plan_robot(&p)
-                .with_context(|| format!("robot file `{}` of the plan", p.robot))?;
+            let robot = tasks::io::plan_robot(&p, &plan)?;
             let out = out.unwrap_or_else(|| tasks::view::default_output(&plan));
             let name = plan.display().to_string();
             tasks::view::write_view(&p, &robot, &name, scenario.as_deref(), &out)?;
@@ -287,24 +323,13 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: bool) -> Result<()> {
-    use tasks::regress::{compare, Golden, Tolerances, GOLDEN_SCHEMA};
+    use tasks::regress::{compare, Golden, Tolerances};
     let sc = Scenario::from_file(scenario)?;
     let s = build_solver(&sc.solver, None)?;
     let old: Option<Golden> = if update && !golden.exists() {
         None
     } else {
-        let text = std::fs::read_to_string(golden)
-            .with_context(|| format!("cannot read golden file {}", golden.display()))?;
-        let g: Golden = serde_json::from_str(&text)
-            .with_context(|| format!("golden file {} is not valid", golden.display()))?;
-        if g.schema != GOLDEN_SCHEMA {
-            anyhow::bail!(
-                "golden file {}: schema `{}`, expected `{GOLDEN_SCHEMA}`",
-                golden.display(),
-                g.schema
-            );
-        }
-        Some(g)
+        Some(tasks::io::read_golden(golden)?)
     };
     let p = plan(&sc, s.as_ref(), &mut Printer { timings: false })?;
     if update {
@@ -353,10 +378,30 @@ fn plan_cmd(
     // The output folder must take the output before anything is solved (issue 12, item 7).
     let set = tasks::io::OutputSet::prepare(out)
         .with_context(|| format!("output folder `{}` cannot be written", out.display()))?;
-    let p = plan(&sc, s.as_ref(), &mut Printer { timings })?;
+    let mut p = plan(&sc, s.as_ref(), &mut Printer { timings })?;
+    // The robot file named from the plan's folder, where `check` looks for it (issue 12,
+    // item 5).
+    p.robot = tasks::io::robot_path_from(&p.robot, out);
+    let file = out.join("plan.json");
+    // The plan's own check, the same as `bimanual check`, whatever N_T (issue 12, item 9): a
+    // plan that fails it replaces nothing; it is kept as `plan.failed.json` to be looked at.
+    let report = tasks::check::check_plan(&p, &sc.robot)
+        .context("the plan made cannot be checked (a bug of the planner)")?;
+    if !report.passed() {
+        let failed = out.join(tasks::io::FAILED_PLAN);
+        tasks::io::write_json_atomic(&failed, &p)
+            .with_context(|| format!("cannot write {}", failed.display()))?;
+        print!("{report}");
+        anyhow::bail!(
+            "the plan fails its check ({} violation(s), N_T = {}): nothing in {} was replaced; the plan is in {}",
+            report.violations.len(),
+            sc.settings.n_t,
+            out.display(),
+            failed.display()
+        );
+    }
     // Every file is written before anything is printed (issue 12, item 6); the whole set
     // replaces the previous one, or nothing does.
-    let file = out.join("plan.json");
     tasks::io::write_json_atomic(set.staging().join("plan.json"), &p)
         .with_context(|| format!("cannot write {}", file.display()))?;
     let files = tasks::plots::write_plots(&p, &sc.robot, set.staging())
@@ -422,18 +467,20 @@ fn plan_cmd(
     for h in human {
         println!("{h}");
     }
+    println!(
+        "check: the plan passes every check (at {} times the planning resolution)",
+        report.refine
+    );
     Ok(())
 }
 
 fn check_cmd(path: &std::path::Path) -> Result<()> {
     let plan = tasks::io::read_plan(path)?;
-    let robot = if plan.robot == "builtin:aros" {
-        robot_model::Robot::aros()
-    } else {
-        robot_model::Robot::from_file(&plan.robot)
-            .with_context(|| format!("robot file `{}` of the plan", plan.robot))?
-    };
-    let report = tasks::check::check_plan(&plan, &robot)?;
+    // The robot the plan was made with, found from the plan file and pinned by its hash
+    // (issue 12, item 5).
+    let robot = tasks::io::plan_robot(&plan, path)?;
+    let report = tasks::check::check_plan(&plan, &robot)
+        .with_context(|| format!("plan file `{}`", path.display()))?;
     print!("{report}");
     if !report.passed() {
         anyhow::bail!("the plan fails {} check(s)", report.violations.len());

@@ -76,8 +76,12 @@ pub(crate) struct Seg {
 impl Seg {
     fn parse(f: &str, s: &SegmentOut) -> Result<Self, MalformedPlan> {
         let td = finite(&format!("{f}.td"), s.td)?;
-        if td <= 0.0 {
-            return Err(bad(format!("{f}.td"), format!("is {td}, expected > 0")));
+        let (lo, hi) = crate::problems::TD_RANGE;
+        if !(lo..=hi).contains(&td) {
+            return Err(bad(
+                format!("{f}.td"),
+                format!("is {td} s, expected {lo} s to {hi} s"),
+            ));
         }
         let tb = finite(&format!("{f}.tb"), s.tb)?;
         if !(tb > 0.0 && tb < 1.0) {
@@ -297,10 +301,12 @@ impl Mov {
 /// Validates the whole plan (schema aside) and returns its movements.
 pub(crate) fn parse_plan(plan: &Plan) -> Result<Vec<Mov>, MalformedPlan> {
     finite("table_height", plan.table_height)?;
-    if plan.settings.n_t == 0 || plan.settings.n_t > 100_000 {
+    // The planner's bounds (issue 12, item 9): `check` samples ten times N_T per segment.
+    use crate::problems::{N_T_MAX, N_T_MIN};
+    if !(N_T_MIN..=N_T_MAX).contains(&plan.settings.n_t) {
         return Err(bad(
             "settings.n_t",
-            format!("is {}, expected 1 to 100000", plan.settings.n_t),
+            format!("is {}, expected {N_T_MIN} to {N_T_MAX}", plan.settings.n_t),
         ));
     }
     plan.movements

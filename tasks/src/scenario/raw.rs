@@ -180,6 +180,35 @@ pub(super) fn finite_positive(what: &str, v: Option<f64>) -> Result<f64, String>
     }
 }
 
+/// Half-width of the workspace (mm): objects and targets lie within this distance of W's origin
+/// in x and y, and at most this far above the table top. An arm reaches about 1.55 m from W's
+/// origin (the shoulder offset L1 = 340 mm, then Lu + Ll + Lh = 1044 mm and the 170 mm fingers,
+/// `robot-model/data/aros.toml`); the rest is room for the objects' own size. A choice of this
+/// project (issue 12, item 9).
+pub const WORKSPACE_HALF_WIDTH: f64 = 2000.0;
+
+/// A point of the scene (an object's centre, a transport's `to`) must be above the table top
+/// (an object under it would be inside or below the table) and within
+/// [`WORKSPACE_HALF_WIDTH`] of W's origin.
+pub(super) fn in_workspace(what: &str, p: [f64; 3], table: f64) -> Result<(), String> {
+    // Finite by the caller; `<=` also refuses a NaN table height.
+    if p[2] <= table || table.is_nan() {
+        return Err(format!(
+            "`{what}` is at z = {} mm, {:.1} mm under the table top (z = {table} mm): objects stand on or above the table",
+            p[2],
+            table - p[2]
+        ));
+    }
+    let w = WORKSPACE_HALF_WIDTH;
+    if !(p[0].abs() <= w && p[1].abs() <= w && p[2] - table <= w) {
+        return Err(format!(
+            "`{what}` [{}, {}, {}] mm is outside the workspace (|x|, |y| <= {w} mm, at most {w} mm above the table top at z = {table} mm)",
+            p[0], p[1], p[2]
+        ));
+    }
+    Ok(())
+}
+
 pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, String> {
     let (semi, cylinder) = match o.shape.as_str() {
         "cylinder" => {
@@ -225,6 +254,7 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, String> {
     {
         return Err("`centre` and `orientation_deg` must be finite".into());
     }
+    in_workspace("centre", centre, table)?;
     Ok(SceneObject {
         name: o.name.clone(),
         shape: Ellipsoid {
@@ -239,6 +269,7 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, String> {
 pub(super) fn movement(
     m: &RawMovement,
     objects: &[SceneObject],
+    robot: &Robot,
 ) -> Result<MovementSpec, (String, String)> {
     let err = |f: &str, msg: String| (f.to_string(), msg);
     let arm = match m.arm.as_str() {
@@ -267,7 +298,10 @@ pub(super) fn movement(
     };
     let to = || -> Result<[f64; 3], (String, String)> {
         match m.to.as_deref() {
-            Some([x, y, z]) if [x, y, z].iter().all(|v| v.is_finite()) => Ok([*x, *y, *z]),
+            Some([x, y, z]) if [x, y, z].iter().all(|v| v.is_finite()) => {
+                in_workspace("to", [*x, *y, *z], robot.table_height).map_err(|e| err("to", e))?;
+                Ok([*x, *y, *z])
+            }
             Some(v) => Err(err("to", format!("needs [x, y, z], finite; got {v:?}"))),
             None => Err(err("to", "missing".into())),
         }
@@ -291,8 +325,31 @@ pub(super) fn movement(
             if !g.offset.is_finite() {
                 return Err(err("grip.offset", "must be finite".into()));
             }
+            let name = object()?;
+            // The hand must close on it (issue 12, item 10: the message names the movement and
+            // the object).
+            let d = objects
+                .iter()
+                .find(|o| o.name == name)
+                .and_then(|o| o.cylinder)
+                .map_or(0.0, |c| c.0);
+            if let Err(e) = robot.hand.grip_theta_from_diameter(d) {
+                let why = match e {
+                    robot_model::GripError::TooWide { max_aperture, .. } => format!(
+                        "its diameter {d} mm is wider than the hand opens ({max_aperture:.1} mm)"
+                    ),
+                    robot_model::GripError::TooNarrow { min_aperture, .. } => format!(
+                        "its diameter {d} mm is narrower than the hand closes ({min_aperture:.1} mm)"
+                    ),
+                    e => e.to_string(),
+                };
+                return Err(err(
+                    "object",
+                    format!("movement `{}` cannot grasp object `{name}`: {why}", m.name),
+                ));
+            }
             MovementKind::ReachToGrasp {
-                object: object()?,
+                object: name,
                 grip: Grip {
                     offset: g.offset,
                     x7_sign,
