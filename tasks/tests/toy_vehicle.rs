@@ -75,8 +75,9 @@ fn every_movement_kind_is_planned_and_every_problem_solved() {
 
 #[test]
 fn optima_match_the_golden_file() {
-    let text = std::fs::read_to_string(root().join("scenarios/toy-vehicle.golden.json")).unwrap();
-    let golden: Golden = serde_json::from_str(&text).unwrap();
+    // Read as `bimanual regress` reads it: validated (issue 12, item 10).
+    let golden: Golden =
+        tasks::io::read_golden(root().join("scenarios/toy-vehicle.golden.json")).unwrap();
     let r = compare(&golden, the_plan());
     assert!(r.passed(), "{r}");
     assert_eq!(r.rows.len(), 10);
