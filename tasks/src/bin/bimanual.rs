@@ -210,12 +210,22 @@ impl Progress for Printer {
     }
 }
 
+/// Where the last panic happened (`file:line`), for the internal error's message.
+static PANIC_AT: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
 /// Exit codes (README, "Bad input"): 0 success, 1 an error or a failed check, 2 a usage error
 /// (clap's own). A panic would be a bug: it is caught and reported as an internal error with
 /// exit code 1, never Rust's 101.
 fn main() {
-    // The default hook would print the panic first; the message below says it once.
-    std::panic::set_hook(Box::new(|_| {}));
+    // The default hook would print the panic first; the message below says it once, with
+    // where it happened.
+    std::panic::set_hook(Box::new(|info| {
+        if let Some(l) = info.location() {
+            if let Ok(mut at) = PANIC_AT.lock() {
+                *at = Some(format!("{}:{}", l.file(), l.line()));
+            }
+        }
+    }));
     let cli = Cli::parse();
     let code = match std::panic::catch_unwind(move || run(cli)) {
         Ok(Ok(())) => 0,
@@ -229,7 +239,12 @@ fn main() {
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown".into());
-            eprintln!("error: internal error (a bug of bimanual, please report it): {what}");
+            let at = PANIC_AT
+                .lock()
+                .ok()
+                .and_then(|a| a.clone())
+                .map_or_else(String::new, |a| format!(" at {a}"));
+            eprintln!("error: internal error (a bug of bimanual, please report it): {what}{at}");
             1
         }
     };
@@ -369,7 +384,7 @@ fn plan_cmd(
     sc.settings.working_set |= working_set;
     if let Some(k) = starts {
         sc.settings.bounce_starts = k;
-        sc.settings.validate()?;
+        sc.settings.validate().context("--starts")?;
     }
     let s = build_solver(&sc.solver, solver)?;
     if !s.available().is_available() {
