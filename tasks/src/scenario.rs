@@ -371,7 +371,8 @@ impl Scenario {
             .iter()
             .enumerate()
             .map(|(i, o)| {
-                object(o, robot.table_height).map_err(|m| invalid(format!("objects[{i}]"), m))
+                object(o, robot.table_height)
+                    .map_err(|(f, m)| invalid(format!("objects[{i}].{f}"), m))
             })
             .collect::<Result<Vec<_>, _>>()?;
         for (i, o) in objects.iter().enumerate() {

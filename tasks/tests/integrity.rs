@@ -670,13 +670,13 @@ fn sizes_and_values_beyond_their_bounds_are_refused() {
     assert_eq!(f, "settings.tb");
     // Positions: an object 4.4 m under the table top, one 10 km away, a target out of reach.
     let (f, m) = field(&one_reach("", &blob("deep", [500.0, 0.0, -5000.0])));
-    assert_eq!(f, "objects[1]");
-    assert!(
-        m.contains("4400.0 mm under the table top (z = -600 mm)"),
-        "{m}"
+    assert_eq!(f, "objects[1].centre");
+    assert_eq!(
+        m,
+        "is at z = -5000 mm, 4400.0 mm under the table top (z = -600 mm): objects stand on or above the table"
     );
     let (f, m) = field(&one_reach("", &blob("far", [1e7, 0.0, -500.0])));
-    assert_eq!(f, "objects[1]");
+    assert_eq!(f, "objects[1].centre");
     assert!(m.contains("outside the workspace"), "{m}");
     let carry = one_reach("", "").replace(
         "grip = { offset = -60.0, x7 = \"down\" }",

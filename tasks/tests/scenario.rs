@@ -96,7 +96,10 @@ fn unknown_names_are_named() {
     let e = parse(&text).unwrap_err();
     assert!(e.to_string().contains("tb"), "{e}");
     let text = one_reach(700.0, 700.0, "").replace("diameter = 90.0", "diameter = -90.0");
-    assert_eq!(invalid_field(parse(&text).unwrap_err()), "objects[0]");
+    assert_eq!(
+        invalid_field(parse(&text).unwrap_err()),
+        "objects[0].diameter"
+    );
 }
 
 #[test]

@@ -172,14 +172,6 @@ pub(super) fn start_posture(
     Ok(q)
 }
 
-pub(super) fn finite_positive(what: &str, v: Option<f64>) -> Result<f64, String> {
-    match v {
-        Some(x) if x > 0.0 && x.is_finite() => Ok(x),
-        Some(x) => Err(format!("`{what}` must be positive, not {x}")),
-        None => Err(format!("`{what}` is missing")),
-    }
-}
-
 /// Half-width of the workspace (mm): objects and targets lie within this distance of W's origin
 /// in x and y, and at most this far above the table top. An arm reaches about 1.55 m from W's
 /// origin (the shoulder offset L1 = 340 mm, then Lu + Ll + Lh = 1044 mm and the 170 mm fingers,
@@ -190,11 +182,11 @@ pub const WORKSPACE_HALF_WIDTH: f64 = 2000.0;
 /// A point of the scene (an object's centre, a transport's `to`) must be above the table top
 /// (an object under it would be inside or below the table) and within
 /// [`WORKSPACE_HALF_WIDTH`] of W's origin.
-pub(super) fn in_workspace(what: &str, p: [f64; 3], table: f64) -> Result<(), String> {
+pub(super) fn in_workspace(p: [f64; 3], table: f64) -> Result<(), String> {
     // Finite by the caller; `<=` also refuses a NaN table height.
     if p[2] <= table || table.is_nan() {
         return Err(format!(
-            "`{what}` is at z = {} mm, {:.1} mm under the table top (z = {table} mm): objects stand on or above the table",
+            "is at z = {} mm, {:.1} mm under the table top (z = {table} mm): objects stand on or above the table",
             p[2],
             table - p[2]
         ));
@@ -202,37 +194,48 @@ pub(super) fn in_workspace(what: &str, p: [f64; 3], table: f64) -> Result<(), St
     let w = WORKSPACE_HALF_WIDTH;
     if !(p[0].abs() <= w && p[1].abs() <= w && p[2] - table <= w) {
         return Err(format!(
-            "`{what}` [{}, {}, {}] mm is outside the workspace (|x|, |y| <= {w} mm, at most {w} mm above the table top at z = {table} mm)",
+            "[{}, {}, {}] mm is outside the workspace (|x|, |y| <= {w} mm, at most {w} mm above the table top at z = {table} mm)",
             p[0], p[1], p[2]
         ));
     }
     Ok(())
 }
 
-pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, String> {
+/// A scene object; errors are `(field, message)`, the field within the object
+/// (`diameter`, `centre`).
+pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, (String, String)> {
+    let err = |f: &str, m: String| (f.to_string(), m);
+    let positive = |f: &str, v: Option<f64>| match v {
+        Some(x) if x > 0.0 && x.is_finite() => Ok(x),
+        Some(x) => Err(err(f, format!("must be positive (mm), not {x}"))),
+        None => Err(err(f, "is missing".into())),
+    };
     let (semi, cylinder) = match o.shape.as_str() {
         "cylinder" => {
-            let d = finite_positive("diameter", o.diameter)?;
-            let h = finite_positive("height", o.height)?;
+            let d = positive("diameter", o.diameter)?;
+            let h = positive("height", o.height)?;
             ([d / 2.0, d / 2.0, h / 2.0], Some((d, h)))
         }
         "box" => {
-            let s = o.size.ok_or("`size` is missing")?;
-            for v in s {
-                finite_positive("size", Some(v))?;
+            let s = o.size.ok_or_else(|| err("size", "is missing".into()))?;
+            for (k, v) in s.into_iter().enumerate() {
+                positive(&format!("size[{k}]"), Some(v))?;
             }
             ([s[0] / 2.0, s[1] / 2.0, s[2] / 2.0], None)
         }
         "ellipsoid" => {
-            let s = o.semi_axes.ok_or("`semi_axes` is missing")?;
-            for v in s {
-                finite_positive("semi_axes", Some(v))?;
+            let s = o
+                .semi_axes
+                .ok_or_else(|| err("semi_axes", "is missing".into()))?;
+            for (k, v) in s.into_iter().enumerate() {
+                positive(&format!("semi_axes[{k}]"), Some(v))?;
             }
             (s, None)
         }
         other => {
-            return Err(format!(
-                "shape `{other}` is not one of cylinder, box, ellipsoid"
+            return Err(err(
+                "shape",
+                format!("`{other}` is not one of cylinder, box, ellipsoid"),
             ))
         }
     };
@@ -241,20 +244,22 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, String> {
         [x, y] => [*x, *y, table + semi[2]],
         [x, y, z] => [*x, *y, *z],
         v => {
-            return Err(format!(
-                "`centre` has {} values: give [x, y] (on the table) or [x, y, z]",
-                v.len()
+            return Err(err(
+                "centre",
+                format!(
+                    "has {} values: give [x, y] (on the table) or [x, y, z]",
+                    v.len()
+                ),
             ))
         }
     };
-    if centre
-        .iter()
-        .chain(&o.orientation_deg)
-        .any(|v| !v.is_finite())
-    {
-        return Err("`centre` and `orientation_deg` must be finite".into());
+    if centre.iter().any(|v| !v.is_finite()) {
+        return Err(err("centre", "must be finite".into()));
     }
-    in_workspace("centre", centre, table)?;
+    if o.orientation_deg.iter().any(|v| !v.is_finite()) {
+        return Err(err("orientation_deg", "must be finite".into()));
+    }
+    in_workspace(centre, table).map_err(|m| err("centre", m))?;
     Ok(SceneObject {
         name: o.name.clone(),
         shape: Ellipsoid {
@@ -299,7 +304,7 @@ pub(super) fn movement(
     let to = || -> Result<[f64; 3], (String, String)> {
         match m.to.as_deref() {
             Some([x, y, z]) if [x, y, z].iter().all(|v| v.is_finite()) => {
-                in_workspace("to", [*x, *y, *z], robot.table_height).map_err(|e| err("to", e))?;
+                in_workspace([*x, *y, *z], robot.table_height).map_err(|e| err("to", e))?;
                 Ok([*x, *y, *z])
             }
             Some(v) => Err(err("to", format!("needs [x, y, z], finite; got {v:?}"))),
