@@ -355,7 +355,7 @@ fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: boo
         return Ok(());
     }
     let Some(g) = old else {
-        unreachable!("read above when not updating")
+        anyhow::bail!("golden file {}: nothing to compare with", golden.display());
     };
     let r = compare(&g, &p);
     print!("{r}");
