@@ -513,6 +513,22 @@ fn check_sequence(
             samples: 1,
         })
     };
+    // A run that did not make a plan wrote what it knew (issue 14): it is not a plan.
+    if let Some(inc) = &plan.incomplete {
+        fault(
+            plan.movements.last().map_or(0, |m| m.index),
+            format!(
+                "the file is not a plan: the run that wrote it {} ({})",
+                if inc.mode == "kept_going" {
+                    "kept going past problems not solved"
+                } else {
+                    "stopped at a problem not solved"
+                },
+                inc.reason
+            ),
+            0.0,
+        );
+    }
     let worst = |a: &[f64; N_JOINTS], b: &[f64; N_JOINTS]| {
         (0..N_JOINTS)
             .map(|j| (j, (a[j] - b[j]).abs()))

@@ -352,8 +352,10 @@ pub struct GoldenFileError {
 /// Reads a golden file and validates it: its schema, JSON with no unknown or repeated field,
 /// every tolerance finite and non-negative, every problem named once with a finite objective.
 pub fn read_golden(path: impl AsRef<Path>) -> Result<crate::regress::Golden, GoldenFileError> {
-    use crate::regress::{Golden, GOLDEN_SCHEMA};
+    use crate::regress::{Golden, GOLDEN_SCHEMA, GOLDEN_SCHEMA_V1};
     let path = path.as_ref();
+    // Schema 2 (issue 14) adds provenance, answers and terms; schema 1 is still read.
+    let schema_ok = |s: &str| s == GOLDEN_SCHEMA || s == GOLDEN_SCHEMA_V1;
     let err = |field: &str, message: String| GoldenFileError {
         path: path.to_path_buf(),
         field: if field.is_empty() {
@@ -369,10 +371,10 @@ pub fn read_golden(path: impl AsRef<Path>) -> Result<crate::regress::Golden, Gol
         |e: serde_json::Error| err("", format!("line {}, column {}: {e}", e.line(), e.column()));
     let v: serde_json::Value = serde_json::from_str(&text).map_err(json)?;
     if let Some(s) = v.get("schema").and_then(|s| s.as_str()) {
-        if s != GOLDEN_SCHEMA {
+        if !schema_ok(s) {
             return Err(err(
                 "schema",
-                format!("is `{s}`, expected `{GOLDEN_SCHEMA}`"),
+                format!("is `{s}`, expected `{GOLDEN_SCHEMA}` (or `{GOLDEN_SCHEMA_V1}`)"),
             ));
         }
     }
@@ -391,12 +393,25 @@ pub fn read_golden(path: impl AsRef<Path>) -> Result<crate::regress::Golden, Gol
     known(
         &v,
         "",
-        &["schema", "scenario", "solver", "tolerances", "problems"],
+        &[
+            "schema",
+            "scenario",
+            "solver",
+            "provenance",
+            "tolerances",
+            "problems",
+        ],
     )?;
     known(
         &v["tolerances"],
         "tolerances",
-        &["objective_rel", "objective_abs", "feasibility", "kkt"],
+        &[
+            "objective_rel",
+            "objective_abs",
+            "feasibility",
+            "kkt",
+            "posture",
+        ],
     )?;
     if let Some(ps) = v["problems"].as_array() {
         for (i, p) in ps.iter().enumerate() {
@@ -411,16 +426,21 @@ pub fn read_golden(path: impl AsRef<Path>) -> Result<crate::regress::Golden, Gol
                     "objective",
                     "max_violation",
                     "kkt_residual",
+                    "terms",
+                    "x",
                 ],
             )?;
         }
     }
     // serde_json keeps the last of a repeated key in a `Value`; the typed parse refuses it.
     let g: Golden = serde_json::from_str(&text).map_err(json)?;
-    if g.schema != GOLDEN_SCHEMA {
+    if !schema_ok(&g.schema) {
         return Err(err(
             "schema",
-            format!("is `{}`, expected `{GOLDEN_SCHEMA}`", g.schema),
+            format!(
+                "is `{}`, expected `{GOLDEN_SCHEMA}` (or `{GOLDEN_SCHEMA_V1}`)",
+                g.schema
+            ),
         ));
     }
     let t = &g.tolerances;
@@ -429,6 +449,7 @@ pub fn read_golden(path: impl AsRef<Path>) -> Result<crate::regress::Golden, Gol
         ("objective_abs", t.objective_abs),
         ("feasibility", t.feasibility),
         ("kkt", t.kkt),
+        ("posture", t.posture),
     ] {
         if !(x >= 0.0 && x.is_finite()) {
             return Err(err(

@@ -3,6 +3,8 @@
 //! language of `nlp-core` over the robot model of `robot-model`, solved by the `backends`.
 
 pub mod check;
+pub mod check_terms;
+pub mod compare;
 pub mod costs;
 mod error;
 pub mod expr;

@@ -35,6 +35,45 @@ pub struct Plan {
     pub scene: Vec<ObjectOut>,
     /// The movements in order.
     pub movements: Vec<MovementOut>,
+    /// Present only when the run did not make a plan (issue 14): a problem was not solved.
+    /// Such a file is not a plan (`bimanual check` refuses it); it records what is known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub incomplete: Option<IncompleteOut>,
+}
+
+/// What a run that did not make a plan knows ([`Plan::incomplete`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IncompleteOut {
+    /// `stopped`: the run stopped at the first problem not solved, `movements` holds the
+    /// movements finished before it and `unfinished` the problems of the movement it stopped
+    /// in; `kept_going` (`plan --keep-going`): the rest of the sequence was planned from the
+    /// best point found of each problem not solved, so `movements` is the whole sequence but
+    /// not a plan.
+    pub mode: String,
+    /// Why the run did not make a plan: the first problem not solved, or the error that
+    /// stopped it.
+    pub reason: String,
+    /// Every problem not solved, in solve order.
+    pub unsolved: Vec<UnsolvedOut>,
+    /// `stopped`: the problems of the unfinished movement, the last one the problem not
+    /// solved; empty when kept going.
+    #[serde(default)]
+    pub unfinished: Vec<ProblemOut>,
+}
+
+/// A problem not solved ([`IncompleteOut::unsolved`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct UnsolvedOut {
+    /// The problem.
+    pub problem: String,
+    /// How its solve ended (status after the recheck; the solver's own status).
+    pub status: String,
+    /// The worst violated row (its label) at the best point found, or its family.
+    pub worst_row: String,
+    /// By how much it is violated.
+    pub violation: f64,
 }
 
 /// Planner settings as written in the plan.
@@ -159,6 +198,11 @@ pub struct ProblemOut {
     /// they were recorded).
     #[serde(default)]
     pub terms: Vec<TermOut>,
+    /// The answer: the problem's variables at the point returned (rad; the arm joints of a
+    /// final posture, those of the bounce posture; empty in plans written before it was
+    /// recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub x: Vec<f64>,
     /// With `working_set = true`: the solves and the rows of the last working set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub working_set: Option<WorkingSetOut>,

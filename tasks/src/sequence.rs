@@ -3,8 +3,8 @@
 //! their hands, so that the scene changes along the sequence.
 
 use crate::plan::{
-    CarriedOut, EvaluationsOut, FamilyOut, MovementOut, ObjectOut, Plan, ProblemOut, SearchOut,
-    SegmentOut, SettingsOut, TargetOut, WorkingSetOut, SCHEMA,
+    CarriedOut, EvaluationsOut, FamilyOut, IncompleteOut, MovementOut, ObjectOut, Plan, ProblemOut,
+    SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut, WorkingSetOut, SCHEMA,
 };
 use crate::problems::{
     bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,
@@ -68,8 +68,11 @@ pub trait Progress {
     fn start(&mut self, _problem: &str, _n: usize, _m: usize) {}
     /// The problem itself, before the planner's solver solves it (for running other solvers on
     /// the same problem).
-    fn problem(&mut self, _p: &Problem) {}
-    /// A problem was solved.
+    fn problem(&mut self, _kind: &str, _p: &Problem) {}
+    /// A problem was not solved (called just before [`Progress::done`]): how, and its worst
+    /// row at the best point found.
+    fn unsolved(&mut self, _u: &UnsolvedOut) {}
+    /// A problem was solved (or not: its row's status says).
     fn done(&mut self, _row: &ProblemOut) {}
 }
 
@@ -99,6 +102,16 @@ struct Planner<'a> {
     sc: &'a Scenario,
     solver: &'a dyn Solver,
     progress: &'a mut dyn Progress,
+    /// Go on from the best point found of a problem not solved (issue 14).
+    keep_going: bool,
+    /// Every problem not solved so far, and the first one's message.
+    unsolved: Vec<UnsolvedOut>,
+    first_unsolved: Option<String>,
+    /// The rows of the movement being planned, for the record of a run that stops in it.
+    current: Vec<ProblemOut>,
+    /// Inside a screened bounce problem: the solves of its parts are not reported as done
+    /// (the whole problem's row is).
+    screened: bool,
 }
 
 impl World {
@@ -160,7 +173,7 @@ impl Planner<'_> {
         p: &Problem,
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         self.progress.start(name, p.n(), p.m());
-        self.progress.problem(p);
+        self.progress.problem(kind, p);
         let mut working_set = None;
         let mut search = None;
         let settings = &self.sc.settings;
@@ -232,14 +245,18 @@ impl Planner<'_> {
             kkt_residual: r.kkt_residual(),
             families,
             terms: r.report.as_ref().map(terms_out).unwrap_or_default(),
+            x: r.x.clone(),
             working_set,
             search,
             evaluations: Some((&r.evals).into()),
         };
-        self.progress.done(&row);
+        self.current.push(row.clone());
         // A solver that refuses its options has solved nothing: an option error, not an
         // unsolved problem with a worst row at the start (issue 12, item 10).
         if r.native_status.contains("Invalid_Option") {
+            if !self.screened {
+                self.progress.done(&row);
+            }
             return Err(PlanError::Solver {
                 problem: name.to_string(),
                 message: format!(
@@ -250,19 +267,39 @@ impl Planner<'_> {
                 ),
             });
         }
-        if !r.status.is_success() {
+        if r.status.is_success() {
+            if !self.screened {
+                self.progress.done(&row);
+            }
+        } else {
             let (family, violation) = r
                 .report
                 .as_ref()
                 .and_then(|rep| rep.worst_family())
                 .map(|f| (f.label.clone().unwrap_or_else(|| f.name.clone()), f.worst))
                 .unwrap_or_else(|| ("-".into(), r.max_violation()));
-            return Err(PlanError::Unsolved {
+            let status = format!("{}; {}", r.status, r.native_status);
+            let u = UnsolvedOut {
                 problem: name.to_string(),
-                status: format!("{}; {}", r.status, r.native_status),
+                status: status.clone(),
+                worst_row: family.clone(),
+                violation,
+            };
+            self.progress.unsolved(&u);
+            if !self.screened {
+                self.progress.done(&row);
+            }
+            self.unsolved.push(u);
+            let e = PlanError::Unsolved {
+                problem: name.to_string(),
+                status,
                 family,
                 violation,
-            });
+            };
+            self.first_unsolved.get_or_insert_with(|| e.to_string());
+            if !self.keep_going {
+                return Err(e);
+            }
         }
         Ok((r.x, row))
     }
@@ -309,7 +346,12 @@ impl Planner<'_> {
                 Some(&pairs),
             )?
             .compile()?;
-            let (x, row) = self.solve(name, "bounce", &p)?;
+            self.screened = true;
+            let solved = self.solve(name, "bounce", &p);
+            self.screened = false;
+            let (x, row) = solved?;
+            // The row of the whole problem replaces those of the screened solves.
+            self.current.pop();
             time += row.time_s;
             time_eval += row.time_eval_s;
             evaluations = match (evaluations, row.evaluations) {
@@ -356,6 +398,8 @@ impl Planner<'_> {
                     terms: terms_out(&rep),
                     ..row
                 };
+                self.current.push(row.clone());
+                self.progress.done(&row);
                 return Ok((x, row));
             }
         }
@@ -522,6 +566,55 @@ pub fn plan(
     solver: &dyn Solver,
     progress: &mut dyn Progress,
 ) -> Result<Plan, PlanError> {
+    let run = plan_with(sc, solver, progress, &PlanOptions::default());
+    match run.error {
+        Some(e) => Err(e),
+        None => Ok(run.plan),
+    }
+}
+
+/// How [`plan_with`] goes on after a problem that is not solved.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PlanOptions {
+    /// Plan the rest of the sequence from the best point found of each problem not solved
+    /// (`plan --keep-going`, `regress`, `compare`); the result is then not a plan
+    /// ([`Plan::incomplete`] says so). Otherwise the run stops at the first one.
+    pub keep_going: bool,
+}
+
+/// What [`plan_with`] made.
+#[derive(Debug)]
+pub struct PlanRun {
+    /// The plan, or with [`Plan::incomplete`] set what is known: the movements finished (all
+    /// of them when kept going), the problems not solved, the unfinished movement's problems.
+    pub plan: Plan,
+    /// The error that stopped the run, if one did (with `keep_going`, only an error other than
+    /// a problem not solved stops it).
+    pub error: Option<PlanError>,
+}
+
+impl PlanRun {
+    /// Every problem attempted, in solve order: those of the movements, then those of the
+    /// unfinished movement.
+    pub fn problems(&self) -> impl Iterator<Item = &ProblemOut> {
+        self.plan
+            .movements
+            .iter()
+            .flat_map(|m| &m.problems)
+            .chain(self.plan.incomplete.iter().flat_map(|i| &i.unfinished))
+    }
+}
+
+/// Plans the sequence like [`plan`], and keeps what is known when a problem is not solved
+/// (issue 14): the run stops there, or with [`PlanOptions::keep_going`] goes on from the
+/// problem's best point found; either way the plan returned records it in
+/// [`Plan::incomplete`].
+pub fn plan_with(
+    sc: &Scenario,
+    solver: &dyn Solver,
+    progress: &mut dyn Progress,
+    opts: &PlanOptions,
+) -> PlanRun {
     let robot = &sc.robot;
     let mut world = World {
         posture: sc.start,
@@ -540,15 +633,46 @@ pub fn plan(
         sc,
         solver,
         progress,
+        keep_going: opts.keep_going,
+        unsolved: Vec::new(),
+        first_unsolved: None,
+        current: Vec::new(),
+        screened: false,
     };
     let mut movements = Vec::new();
+    let mut error = None;
     for (mi, mv) in sc.movements.iter().enumerate() {
-        planner.check_rest(&world, mi + 1, mv)?;
-        let out = planner.movement(mi + 1, mv, &mut world)?;
-        movements.push(out);
+        planner.current.clear();
+        let out = planner
+            .check_rest(&world, mi + 1, mv)
+            .and_then(|()| planner.movement(mi + 1, mv, &mut world));
+        match out {
+            Ok(out) => movements.push(out),
+            Err(e) => {
+                error = Some(e);
+                break;
+            }
+        }
     }
+    let incomplete = if let Some(e) = &error {
+        Some(IncompleteOut {
+            mode: "stopped".into(),
+            reason: e.to_string(),
+            unsolved: std::mem::take(&mut planner.unsolved),
+            unfinished: std::mem::take(&mut planner.current),
+        })
+    } else if !planner.unsolved.is_empty() {
+        Some(IncompleteOut {
+            mode: "kept_going".into(),
+            reason: planner.first_unsolved.take().unwrap_or_default(),
+            unsolved: std::mem::take(&mut planner.unsolved),
+            unfinished: Vec::new(),
+        })
+    } else {
+        None
+    };
     let s = &sc.settings;
-    Ok(Plan {
+    let plan = Plan {
         schema: SCHEMA.to_string(),
         scenario: sc.name.clone(),
         robot: sc.robot_source.clone(),
@@ -570,7 +694,9 @@ pub fn plan(
         },
         scene: scene0,
         movements,
-    })
+        incomplete,
+    };
+    PlanRun { plan, error }
 }
 
 impl Planner<'_> {

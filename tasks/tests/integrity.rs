@@ -454,7 +454,8 @@ fn a_new_output_set_replaces_the_old_one_whole() {
     ] {
         std::fs::write(out.join(name), text).unwrap();
     }
-    // A plan that fails while solving leaves the previous set as it was.
+    // A plan that fails while solving leaves the previous set as it was, and what it knows in
+    // plan.failed.json, marked incomplete, with the problem not solved (issue 14).
     let far = d.join("far.toml");
     std::fs::write(
         &far,
@@ -478,9 +479,16 @@ fn a_new_output_set_replaces_the_old_one_whole() {
             "movement1_joints.svg",
             "movement5_scene.svg",
             "notes.txt",
+            "plan.failed.json",
             "plan.json"
         ]
     );
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.failed.json")).unwrap())
+            .unwrap();
+    assert_eq!(record["incomplete"]["mode"], "stopped", "{record}");
+    assert_eq!(record["incomplete"]["unfinished"][0]["name"], "P1a");
+    assert_eq!(record["movements"].as_array().map(Vec::len), Some(0));
     // A plan that succeeds replaces the set: the stale movement 5 plot is gone, the user's
     // file is left alone.
     let o = run(&["plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
 use tasks::plan::Plan;
-use tasks::regress::{compare, Golden};
+use tasks::regress::{compare, Golden, Verdict};
 use tasks::scenario::Scenario;
 use tasks::sequence::{plan, Quiet};
 use tasks::solver_setup::build_solver;
@@ -92,24 +92,120 @@ fn optima_match_the_golden_file() {
     let r = compare(&worse_record, the_plan());
     assert!(r.passed(), "{r}");
     assert_eq!(r.improvements.len(), 1, "{r}");
-    assert_eq!(r.rows[1].verdict, tasks::regress::Verdict::Better);
-    // Infeasible, not a verified local optimum, unknown multipliers, a changed status: each a
-    // regression even at the recorded objective.
+    assert_eq!(r.rows[1].verdict, Verdict::Improved);
+    // Infeasible, not a verified local optimum, unknown multipliers, another successful
+    // status, not solved: each a regression even at the recorded objective.
     type Tamper = fn(&mut tasks::plan::ProblemOut);
-    let cases: [(Tamper, &str); 4] = [
-        (|p| p.max_violation = 1e-4, "not feasible"),
-        (|p| p.kkt_residual = Some(1e-3), "KKT residual"),
-        (|p| p.kkt_residual = None, "no multipliers"),
-        (|p| p.status = "max-iterations".into(), "status"),
+    let cases: [(Tamper, &str, Verdict); 5] = [
+        (
+            |p| p.max_violation = 1e-4,
+            "not feasible",
+            Verdict::Regressed,
+        ),
+        (
+            |p| p.kkt_residual = Some(1e-3),
+            "KKT residual",
+            Verdict::Regressed,
+        ),
+        (
+            |p| p.kkt_residual = None,
+            "no multipliers",
+            Verdict::Regressed,
+        ),
+        (
+            |p| p.status = "acceptable".into(),
+            "status",
+            Verdict::Regressed,
+        ),
+        (
+            |p| p.status = "max-iterations".into(),
+            "not solved",
+            Verdict::Unsolved,
+        ),
     ];
-    for (tamper, what) in cases {
+    for (tamper, what, verdict) in cases {
         let mut plan = the_plan().clone();
         tamper(&mut plan.movements[0].problems[1]);
         let r = compare(&golden, &plan);
         assert!(!r.passed(), "{what}: {r}");
         assert!(r.failures.iter().any(|f| f.contains(what)), "{what}: {r}");
-        assert_eq!(r.rows[1].verdict, tasks::regress::Verdict::Regressed);
+        assert_eq!(r.rows[1].verdict, verdict, "{what}: {r}");
     }
+    // Issue 14: the record holds every answer and term; every problem is reported, whatever
+    // happens to the others.
+    assert!(golden
+        .problems
+        .iter()
+        .all(|g| g.x.len() == g.n && !g.terms.is_empty()));
+    assert!(golden.provenance.is_some());
+    // An answer moved at the same optimum: changed (not a regression), and every later
+    // problem inherits it (its inputs come from that answer); a bounce answer moves nothing.
+    let mut moved = the_plan().clone();
+    moved.movements[0].problems[0].x[0] += 1e-2;
+    let r = compare(&golden, &moved);
+    assert!(r.passed(), "{r}");
+    assert_eq!(r.rows[0].verdict, Verdict::Changed, "{r}");
+    assert_eq!(r.rows[0].inherited, None);
+    assert!(
+        r.rows[1..]
+            .iter()
+            .all(|w| w.inherited.as_deref() == Some("P1a")),
+        "{r}"
+    );
+    assert!(
+        r.rows[1..].iter().all(|w| w.verdict == Verdict::Unchanged),
+        "{r}"
+    );
+    let mut bounce = the_plan().clone();
+    bounce.movements[0].problems[1].x[0] += 1e-2;
+    let r = compare(&golden, &bounce);
+    assert_eq!(r.rows[1].verdict, Verdict::Changed, "{r}");
+    assert!(r.rows.iter().all(|w| w.inherited.is_none()), "{r}");
+    // A term moved while the objective did not (two terms trading): changed.
+    let mut terms = the_plan().clone();
+    terms.movements[0].problems[0].terms[0].value += 1e-3;
+    let r = compare(&golden, &terms);
+    assert_eq!(r.rows[0].verdict, Verdict::Changed, "{r}");
+    assert!(r.rows[0].terms[0].moved, "{r}");
+    // An unsolved problem: reported with its worst row, a regression; the rest still compared.
+    let mut unsolved = the_plan().clone();
+    unsolved.movements[1].problems[0].status = "infeasible".into();
+    unsolved.incomplete = Some(tasks::plan::IncompleteOut {
+        mode: "kept_going".into(),
+        reason: "test".into(),
+        unsolved: vec![tasks::plan::UnsolvedOut {
+            problem: "P2a".into(),
+            status: "infeasible; 2 Infeasible_Problem_Detected".into(),
+            worst_row: "pose[h=x]".into(),
+            violation: 4.7,
+        }],
+        unfinished: vec![],
+    });
+    let r = compare(&golden, &unsolved);
+    assert!(!r.passed(), "{r}");
+    assert_eq!(r.rows.len(), 10, "{r}");
+    assert_eq!(r.rows[2].verdict, Verdict::Unsolved, "{r}");
+    assert_eq!(r.rows[2].worst_row, Some(("pose[h=x]".into(), 4.7)), "{r}");
+    assert!(
+        r.rows[3..]
+            .iter()
+            .all(|w| w.inherited.as_deref() == Some("P2a")),
+        "{r}"
+    );
+    assert!(
+        r.failures.iter().any(|f| f.contains("P2a: not solved")),
+        "{r}"
+    );
+    assert!(format!("{r}").contains("1 unsolved"), "{r}");
+    // A zero optimum prints an absolute change, never a relative one.
+    let zero = r
+        .rows
+        .iter()
+        .find(|w| w.golden == 0.0)
+        .expect("P2b's optimum is 0");
+    assert!(zero
+        .change(golden.tolerances.objective_abs)
+        .ends_with("abs"));
 }
 
 #[test]

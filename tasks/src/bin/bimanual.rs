@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use tasks::plan::ProblemOut;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Progress};
+use tasks::sequence::Progress;
 use tasks::solver_setup::build_solver;
 
 /// Output that never panics (issue 12, item 6): these shadow the standard macros in this file.
@@ -86,15 +86,40 @@ enum Command {
         /// scenario's `bounce_starts`; 1: the problem's own start only).
         #[arg(long)]
         starts: Option<usize>,
+        /// After a problem not solved, plan the rest of the sequence from its best point
+        /// found (the output is then marked as not a plan; exit code 1 all the same).
+        #[arg(long)]
+        keep_going: bool,
     },
-    /// Every available backend on every problem of the scenario (the sequence follows the
-    /// scenario's solver); one table.
+    /// Solvers compared on every problem of the scenario, each from the same start (the
+    /// sequence follows the scenario's solver); a line per (problem, solver) as soon as it is
+    /// known, then a summary.
     Compare {
         /// The scenario file (TOML).
         scenario: PathBuf,
+        /// The solvers, comma-separated, each with its `[solver.NAME]` options (default:
+        /// every available backend that takes these problems: ipopt, ipopt-lbfgs, slsqp, sqp).
+        #[arg(long, value_delimiter = ',')]
+        solvers: Vec<String>,
+        /// Only these problems, comma-separated (the sequence is planned whole all the same).
+        #[arg(long, value_delimiter = ',')]
+        problems: Vec<String>,
+        /// Starts of each bounce problem per solver, the same for every solver (1: its own).
+        #[arg(long, default_value_t = 1)]
+        starts: usize,
+        /// Write the whole comparison as JSON (schema bimanual-compare/1).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write the rows as CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Write the Dolan-More performance profile as SVG.
+        #[arg(long)]
+        profile: Option<PathBuf>,
     },
-    /// Solve every problem and compare optima, statuses and sizes with a golden file; exit
-    /// code 1 on a regression. `--update` records anew.
+    /// Solve every problem and compare optima, answers, terms, statuses and sizes with a golden
+    /// file, reporting every problem as it is solved; exit code 1 on a regression. `--update`
+    /// records anew.
     Regress {
         /// The scenario file (TOML).
         scenario: PathBuf,
@@ -124,24 +149,14 @@ enum Command {
         #[arg(long)]
         scenario: Option<PathBuf>,
     },
+    /// The derivatives of every cost term and constraint family of every problem, exact
+    /// against central differences, at each problem's start; exit code 1 if one fails.
+    CheckTerms {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+    },
     /// List the solver backends and whether this build has them.
     Solvers,
-}
-
-/// Runs every available backend on each problem the planner meets.
-struct Comparer {
-    solvers: Vec<Box<dyn backends::Solver>>,
-    tables: Vec<backends::Comparison>,
-}
-
-impl Progress for Comparer {
-    fn start(&mut self, problem: &str, n: usize, m: usize) {
-        eprintln!("comparing on {problem} ({n} variables, {m} rows) ...");
-    }
-    fn problem(&mut self, p: &nlp_core::Problem) {
-        let s: Vec<&dyn backends::Solver> = self.solvers.iter().map(|s| s.as_ref()).collect();
-        self.tables.push(backends::compare(p, &s));
-    }
 }
 
 /// Prints each problem as it is solved, on stderr.
@@ -289,6 +304,7 @@ fn run(cli: Cli) -> Result<()> {
             screening,
             working_set,
             starts,
+            keep_going,
         } => plan_cmd(
             &scenario,
             solver.as_deref(),
@@ -297,25 +313,27 @@ fn run(cli: Cli) -> Result<()> {
             screening,
             working_set,
             starts,
+            keep_going,
         ),
-        Command::Compare { scenario } => {
-            let sc = Scenario::from_file(&scenario)?;
-            let s = build_solver(&sc.solver, None)?;
-            let mut c = Comparer {
-                solvers: all_solvers()
-                    .into_iter()
-                    .filter(|s| s.available().is_available())
-                    .collect(),
-                tables: Vec::new(),
-            };
-            let result = plan(&sc, s.as_ref(), &mut c);
-            for t in &c.tables {
-                println!("{t}");
-            }
-            result?;
-            Ok(())
-        }
+        Command::Compare {
+            scenario,
+            solvers,
+            problems,
+            starts,
+            json,
+            csv,
+            profile,
+        } => compare_cmd(
+            &scenario,
+            solvers,
+            problems,
+            starts,
+            json.as_deref(),
+            csv.as_deref(),
+            profile.as_deref(),
+        ),
         Command::Check { plan } => check_cmd(&plan),
+        Command::CheckTerms { scenario } => check_terms_cmd(&scenario),
         Command::View {
             plan,
             out,
@@ -337,28 +355,100 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// Compares each problem with its record as it is solved (issue 14).
+struct LiveRegress<'a> {
+    printer: Printer,
+    comparer: Option<tasks::regress::Comparer<'a>>,
+    unsolved: Option<tasks::plan::UnsolvedOut>,
+}
+
+impl Progress for LiveRegress<'_> {
+    fn start(&mut self, problem: &str, n: usize, m: usize) {
+        self.printer.start(problem, n, m);
+    }
+    fn unsolved(&mut self, u: &tasks::plan::UnsolvedOut) {
+        self.unsolved = Some(u.clone());
+    }
+    fn done(&mut self, row: &ProblemOut) {
+        self.printer.done(row);
+        let u = self.unsolved.take();
+        if let Some(c) = &mut self.comparer {
+            let abs = c.abs_tol();
+            if let Some(r) = c.row(row, u.as_ref()) {
+                println!("{}", r.line(abs));
+                for d in r.details() {
+                    println!("{d}");
+                }
+            }
+        }
+    }
+}
+
 fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: bool) -> Result<()> {
-    use tasks::regress::{compare, Golden, Tolerances};
+    use tasks::regress::{Comparer, Golden, Provenance, Regression, Tolerances};
     let sc = Scenario::from_file(scenario)?;
+    let text = std::fs::read_to_string(scenario)
+        .with_context(|| format!("cannot read {}", scenario.display()))?;
     let s = build_solver(&sc.solver, None)?;
     let old: Option<Golden> = if update && !golden.exists() {
         None
     } else {
         Some(tasks::io::read_golden(golden)?)
     };
-    let p = plan(&sc, s.as_ref(), &mut Printer { timings: false })?;
+    let prov = Provenance::of(&sc, &text, s.name());
+    println!(
+        "regress `{}` ({}) with {} against {}: every problem is solved; after one that is not, the sequence goes on from its best point found",
+        sc.name,
+        scenario.display(),
+        s.name(),
+        golden.display()
+    );
+    let comparer = old
+        .as_ref()
+        .map(|g| Comparer::new(g, &sc.name, s.name(), Some(&prov)));
+    if let Some(c) = &comparer {
+        for p in c.provenance() {
+            println!("provenance: {p}");
+        }
+        println!("{}", Regression::header());
+    }
+    let mut live = LiveRegress {
+        printer: Printer { timings: false },
+        comparer,
+        unsolved: None,
+    };
+    let run = tasks::sequence::plan_with(
+        &sc,
+        s.as_ref(),
+        &mut live,
+        &tasks::sequence::PlanOptions { keep_going: true },
+    );
+    if let Some(e) = &run.error {
+        println!("the sequence stopped: {e}");
+    }
+    let report = live.comparer.map(Comparer::finish);
+    if let Some(r) = &report {
+        for l in r.footer() {
+            println!("{l}");
+        }
+    }
     if update {
+        if let Some(inc) = &run.plan.incomplete {
+            anyhow::bail!(
+                "{} not recorded: the run made no plan ({})",
+                golden.display(),
+                inc.reason
+            );
+        }
         let tol = old.map_or_else(Tolerances::default, |g| g.tolerances);
-        tasks::io::write_json_atomic(golden, &Golden::of(&p, tol))
+        tasks::io::write_json_atomic(golden, &Golden::of(&run.plan, tol).with_provenance(prov))
             .with_context(|| format!("cannot write {}", golden.display()))?;
         println!("recorded {}", golden.display());
         return Ok(());
     }
-    let Some(g) = old else {
+    let Some(r) = report else {
         anyhow::bail!("golden file {}: nothing to compare with", golden.display());
     };
-    let r = compare(&g, &p);
-    print!("{r}");
     if !r.passed() {
         anyhow::bail!(
             "{} regression(s) against {}",
@@ -370,6 +460,110 @@ fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: boo
     Ok(())
 }
 
+fn compare_cmd(
+    path: &std::path::Path,
+    solvers: Vec<String>,
+    problems: Vec<String>,
+    starts: usize,
+    json: Option<&std::path::Path>,
+    csv: Option<&std::path::Path>,
+    profile: Option<&std::path::Path>,
+) -> Result<()> {
+    use tasks::compare::{problem_lines, row_header, row_line, summary_lines, Event};
+    let sc = Scenario::from_file(path)?;
+    if starts == 0 {
+        anyhow::bail!("--starts must be at least 1");
+    }
+    let solvers = if solvers.is_empty() {
+        // Every available backend that takes these problems (Clarabel takes no nonlinear row).
+        all_solvers()
+            .into_iter()
+            .filter(|s| s.available().is_available() && s.name() != "clarabel")
+            .map(|s| s.name().to_string())
+            .collect()
+    } else {
+        solvers
+    };
+    let opts = tasks::compare::CompareOptions {
+        solvers,
+        problems,
+        starts,
+    };
+    let reference = build_solver(&sc.solver, None)?;
+    println!("compare on `{}`: {}", sc.name, opts.solvers.join(", "));
+    println!(
+        "every solver solves each problem from the same start: the problem's own, made from the answers of the reference solver `{}` before it{}",
+        reference.name(),
+        if starts > 1 {
+            format!("; each bounce problem from the same {starts} starts")
+        } else {
+            String::new()
+        }
+    );
+    println!("{}", row_header());
+    let mut sink = |e: Event<'_>| match e {
+        Event::Row(r) => println!("{}", row_line(r)),
+        Event::Problem(s, rows) => {
+            for l in problem_lines(s, rows) {
+                println!("{l}");
+            }
+        }
+    };
+    let rep = tasks::compare::run(&sc, &opts, &mut Printer { timings: false }, &mut sink)?;
+    println!();
+    for l in summary_lines(&rep) {
+        println!("{l}");
+    }
+    if let Some(why) = &rep.reference_incomplete {
+        println!("the reference sequence is not a plan: {why}");
+    }
+    if let Some(f) = json {
+        tasks::io::write_json_atomic(f, &rep)
+            .with_context(|| format!("cannot write {}", f.display()))?;
+        println!("wrote {}", f.display());
+    }
+    if let Some(f) = csv {
+        tasks::io::write_atomic(f, tasks::compare::csv(&rep).as_bytes())
+            .with_context(|| format!("cannot write {}", f.display()))?;
+        println!("wrote {}", f.display());
+    }
+    if let Some(f) = profile {
+        let svg = tasks::compare::profile_svg(&rep)
+            .map_err(|e| anyhow::anyhow!("drawing the performance profile: {e}"))?;
+        tasks::io::write_atomic(f, svg.as_bytes())
+            .with_context(|| format!("cannot write {}", f.display()))?;
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+/// Prints the problems' table, one line per problem (and per term where it has several).
+fn print_table<'a>(rows: impl Iterator<Item = &'a ProblemOut>) {
+    println!(
+        "{:<8} {:>4} {:>6} {:>13} {:<10} {:>6} {:>9} {:>10}",
+        "problem", "N", "M", "objective", "status", "iter", "time_s", "max_viol"
+    );
+    for r in rows {
+        println!(
+            "{:<8} {:>4} {:>6} {:>13.8} {:<10} {:>6} {:>9.3} {:>10.2e}",
+            r.name,
+            r.n,
+            r.m,
+            r.objective,
+            r.status,
+            r.iterations.map_or("-".into(), |i| i.to_string()),
+            r.time_s,
+            r.max_violation
+        );
+        // One line per term when the objective has several (issue 13).
+        if r.terms.len() > 1 {
+            for t in &r.terms {
+                println!("  {:<24} {:>13.8}", t.name, t.value);
+            }
+        }
+    }
+}
+
 fn plan_cmd(
     path: &std::path::Path,
     solver: Option<&str>,
@@ -378,6 +572,7 @@ fn plan_cmd(
     screening: bool,
     working_set: bool,
     starts: Option<usize>,
+    keep_going: bool,
 ) -> Result<()> {
     let mut sc = Scenario::from_file(path)?;
     sc.settings.screening |= screening;
@@ -393,11 +588,55 @@ fn plan_cmd(
     // The output folder must take the output before anything is solved (issue 12, item 7).
     let set = tasks::io::OutputSet::prepare(out)
         .with_context(|| format!("output folder `{}` cannot be written", out.display()))?;
-    let mut p = plan(&sc, s.as_ref(), &mut Printer { timings })?;
+    let run = tasks::sequence::plan_with(
+        &sc,
+        s.as_ref(),
+        &mut Printer { timings },
+        &tasks::sequence::PlanOptions { keep_going },
+    );
+    let rows: Vec<ProblemOut> = run.problems().cloned().collect();
+    // An error before any problem was solved (the scene at rest, a model): nothing is known.
+    if rows.is_empty() {
+        if let Some(e) = run.error {
+            return Err(e.into());
+        }
+    }
+    let mut p = run.plan;
     // The robot file named from the plan's folder, where `check` looks for it (issue 12,
     // item 5).
     p.robot = tasks::io::robot_path_from(&p.robot, out);
     let file = out.join("plan.json");
+    // A problem not solved (issue 14): no plan. What is known, marked incomplete, is kept as
+    // `plan.failed.json`, like a plan that fails its check; the previous set stays.
+    if let Some(inc) = &p.incomplete {
+        let failed = out.join(tasks::io::FAILED_PLAN);
+        tasks::io::write_json_atomic(&failed, &p)
+            .with_context(|| format!("cannot write {}", failed.display()))?;
+        print_table(rows.iter());
+        let names: Vec<&str> = inc.unsolved.iter().map(|u| u.problem.as_str()).collect();
+        for u in &inc.unsolved {
+            println!(
+                "not solved: {} ({}); worst row at the best point found: {} by {:.3e}",
+                u.problem, u.status, u.worst_row, u.violation
+            );
+        }
+        if inc.mode == "kept_going" {
+            anyhow::bail!(
+                "no plan: {} problem(s) not solved ({}); the rest of the sequence was planned from the best point found of each, in {} (marked incomplete: not a plan); nothing in {} was replaced",
+                names.len(),
+                names.join(", "),
+                failed.display(),
+                out.display()
+            );
+        }
+        anyhow::bail!(
+            "no plan: {}; the {} movement(s) finished and the problems solved so far are in {} (marked incomplete); nothing in {} was replaced (--keep-going plans the rest from the best point found)",
+            inc.reason,
+            p.movements.len(),
+            failed.display(),
+            out.display()
+        );
+    }
     // The plan's own check, the same as `bimanual check`, whatever N_T (issue 12, item 9): a
     // plan that fails it replaces nothing; it is kept as `plan.failed.json` to be looked at.
     let report = tasks::check::check_plan(&p, &sc.robot)
@@ -451,31 +690,7 @@ fn plan_cmd(
             ),
         }
     );
-    println!(
-        "{:<8} {:>4} {:>6} {:>13} {:<10} {:>6} {:>9} {:>10}",
-        "problem", "N", "M", "objective", "status", "iter", "time_s", "max_viol"
-    );
-    for m in &p.movements {
-        for r in &m.problems {
-            println!(
-                "{:<8} {:>4} {:>6} {:>13.8} {:<10} {:>6} {:>9.3} {:>10.2e}",
-                r.name,
-                r.n,
-                r.m,
-                r.objective,
-                r.status,
-                r.iterations.map_or("-".into(), |i| i.to_string()),
-                r.time_s,
-                r.max_violation
-            );
-            // One line per term when the objective has several (issue 13).
-            if r.terms.len() > 1 {
-                for t in &r.terms {
-                    println!("  {:<24} {:>13.8}", t.name, t.value);
-                }
-            }
-        }
-    }
+    print_table(rows.iter());
     println!("wrote {}", file.display());
     println!("wrote {} plots in {}", files.len(), out.display());
     println!("wrote {}", view.display());
@@ -485,6 +700,42 @@ fn plan_cmd(
     println!(
         "check: the plan passes every check (at {} times the planning resolution)",
         report.refine
+    );
+    Ok(())
+}
+
+fn check_terms_cmd(path: &std::path::Path) -> Result<()> {
+    let sc = Scenario::from_file(path)?;
+    println!(
+        "derivatives of every term and family of `{}` at each problem's start, against central differences (tolerance 1e-6 on the Jacobian, 1e-5 on the Hessian, relative to 1 + |difference|)",
+        sc.name
+    );
+    println!("{}", tasks::check_terms::header());
+    let mut sink = |c: &tasks::check_terms::ProblemCheck| {
+        for l in c.lines() {
+            println!("{l}");
+        }
+    };
+    let (checks, stopped) =
+        tasks::check_terms::check_terms(&sc, &mut Printer { timings: false }, &mut sink)?;
+    if let Some(e) = stopped {
+        println!("the sequence stopped: {e}");
+    }
+    let failed: Vec<&str> = checks
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.problem.as_str())
+        .collect();
+    if !failed.is_empty() {
+        anyhow::bail!(
+            "derivatives wrong in {} problem(s): {}",
+            failed.len(),
+            failed.join(", ")
+        );
+    }
+    println!(
+        "every term and family of {} problem(s) passes",
+        checks.len()
     );
     Ok(())
 }

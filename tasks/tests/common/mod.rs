@@ -38,6 +38,7 @@ pub fn solved(name: &str, kind: &str) -> ProblemOut {
         kkt_residual: None,
         families: vec![],
         terms: vec![],
+        x: vec![],
         working_set: None,
         search: None,
         evaluations: None,
@@ -106,6 +107,7 @@ pub fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
             sample_margin: 0.5,
         },
         scene: vec![],
+        incomplete: None,
         movements: vec![m],
     }
 }
