@@ -137,6 +137,8 @@ pub struct Report {
     pub solvers: Vec<String>,
     /// How each problem was started, in words.
     pub starts: String,
+    /// Every problem of the reference sequence, in order (compared or not).
+    pub sequence: Vec<String>,
     /// Every (problem, solver) row, in solve order.
     pub rows: Vec<Row>,
     /// Per problem.
@@ -228,6 +230,7 @@ struct Runner<'a, 'b> {
     tol: Tolerances,
     rows: Vec<Row>,
     problems: Vec<ProblemSummary>,
+    sequence: Vec<String>,
     sink: &'b mut dyn FnMut(Event<'_>),
     inner: &'b mut dyn Progress,
 }
@@ -273,6 +276,9 @@ impl Progress for Runner<'_, '_> {
     }
     fn problem(&mut self, kind: &str, p: &Problem) {
         self.inner.problem(kind, p);
+        if !self.sequence.iter().any(|n| n == p.name()) {
+            self.sequence.push(p.name().to_string());
+        }
         if !self.opts.problems.is_empty() && !self.opts.problems.iter().any(|n| n == p.name()) {
             return;
         }
@@ -460,6 +466,7 @@ pub fn run(
         tol: Tolerances::default(),
         rows: Vec::new(),
         problems: Vec::new(),
+        sequence: Vec::new(),
         sink,
         inner,
     };
@@ -516,6 +523,7 @@ pub fn run(
         solvers: opts.solvers.clone(),
         starts,
         profile: profile(&rows, &opts.solvers),
+        sequence: runner.sequence,
         rows,
         problems: runner.problems,
         summary,

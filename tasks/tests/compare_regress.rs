@@ -296,6 +296,22 @@ fn compare_on_two_solvers_reports_every_row_and_writes_json_csv_and_profile() {
     assert_eq!(rows[0]["solved"], false);
     assert_eq!(rows[1]["solved"], true);
     assert_eq!(rep["summary"][0]["solved"], 0);
+    // A problem the sequence does not have is an error naming those it has.
+    let out = bimanual(&[
+        "compare",
+        s(&limited),
+        "--solvers",
+        "sqp",
+        "--problems",
+        "P9z",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    assert!(
+        text(&out)
+            .contains("no problem P9z in the sequence of `toy-vehicle` (its problems: P1a, P1b)"),
+        "{}",
+        text(&out)
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 

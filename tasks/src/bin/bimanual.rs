@@ -534,6 +534,20 @@ fn compare_cmd(
             .with_context(|| format!("cannot write {}", f.display()))?;
         println!("wrote {}", f.display());
     }
+    let missing: Vec<&str> = opts
+        .problems
+        .iter()
+        .filter(|n| !rep.sequence.contains(n))
+        .map(String::as_str)
+        .collect();
+    if !missing.is_empty() {
+        anyhow::bail!(
+            "--problems: no problem {} in the sequence of `{}` (its problems: {})",
+            missing.join(", "),
+            sc.name,
+            rep.sequence.join(", ")
+        );
+    }
     Ok(())
 }
 
