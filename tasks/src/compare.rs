@@ -50,7 +50,9 @@ pub struct Row {
     pub solver: String,
     /// Status after the model's recheck, or `not-run`.
     pub status: String,
-    /// Whether the status is a success (a verified local optimum).
+    /// Whether it is a verified local optimum: a success after the model's recheck with the
+    /// model's KKT residual at most [`Tolerances::kkt`] (1e-6), the rule of `regress` and of
+    /// the bounce search.
     pub solved: bool,
     /// The model's objective at the answer.
     pub objective: Option<f64>,
@@ -159,6 +161,10 @@ pub enum Event<'a> {
     Row(&'a Row),
     /// A problem's summary and its rows, once every solver is done with it.
     Problem(&'a ProblemSummary, &'a [Row]),
+}
+
+fn success_status(status: &str) -> bool {
+    ["optimal", "acceptable", "feasible"].contains(&status)
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -296,7 +302,8 @@ impl Progress for Runner<'_, '_> {
                     m: p.m(),
                     solver: name.clone(),
                     status: r.status.short().to_string(),
-                    solved: r.status.is_success(),
+                    solved: r.status.is_success()
+                        && r.kkt_residual().is_some_and(|k| k <= self.tol.kkt),
                     objective: Some(r.objective()),
                     max_violation: Some(r.max_violation()),
                     kkt_residual: r.kkt_residual(),
@@ -605,6 +612,19 @@ pub fn problem_lines(s: &ProblemSummary, rows: &[Row]) -> Vec<String> {
                 .collect();
             out.push(format!("    terms {}: {}", r.solver, t.join(", ")));
         }
+    }
+    for r in rows
+        .iter()
+        .filter(|r| !r.solved && success_status(&r.status))
+    {
+        out.push(format!(
+            "    {}: {} but not verified: KKT residual {} above {:.0e}, so not counted as solved",
+            r.solver,
+            r.status,
+            r.kkt_residual
+                .map_or_else(|| "unknown".to_string(), |k| format!("{k:.1e}")),
+            Tolerances::default().kkt
+        ));
     }
     for r in rows.iter().filter(|r| r.error.is_some()) {
         out.push(format!(
