@@ -230,7 +230,7 @@ impl Drop for LiveLine {
 }
 
 struct Runner<'a, 'b> {
-    solvers: Vec<(String, Result<Box<dyn Solver>, String>)>,
+    solvers: Vec<(String, Box<dyn Solver>)>,
     opts: &'a CompareOptions,
     spread: f64,
     tol: Tolerances,
@@ -290,10 +290,7 @@ impl Progress for Runner<'_, '_> {
         }
         let first = self.rows.len();
         for (name, s) in &self.solvers {
-            let outcome = match s {
-                Ok(s) => self.solve_one(s.as_ref(), kind, p),
-                Err(e) => Err(e.clone()),
-            };
+            let outcome = self.solve_one(s.as_ref(), kind, p);
             let row = match outcome {
                 Ok(r) => Row {
                     problem: p.name().to_string(),
@@ -464,7 +461,7 @@ pub fn run(
     for name in &opts.solvers {
         // A solver unknown by name is an error at once; its options are checked here too.
         let s = build_solver(&sc.solver, Some(name))?;
-        solvers.push((name.clone(), Ok(s)));
+        solvers.push((name.clone(), s));
     }
     let mut runner = Runner {
         solvers,

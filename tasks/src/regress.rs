@@ -5,6 +5,10 @@
 //! Every problem is compared and reported, one [`RegressionRow`] each, as it is solved
 //! ([`Comparer`]); a problem whose inputs changed because an earlier answer moved is marked
 //! *inherited* (see [`Comparer::row`]).
+//!
+//! Comparisons written `!(a <= b)` are deliberate: they fail on NaN, which must count as
+//! moved.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::plan::{Plan, ProblemOut, TermOut, UnsolvedOut};
 use crate::scenario::Scenario;
