@@ -33,6 +33,10 @@ pub struct CompareOptions {
     /// perturbed copies for every solver (`backends::solve_multistart`), the best verified
     /// optimum kept.
     pub starts: usize,
+    /// Each solver plans the sequence itself instead (`--own-sequences`): its answers make the
+    /// later problems' starts, a bounce problem is solved from the scenario's `bounce_starts`,
+    /// and once two solvers' answers differ their later rows are of different problems.
+    pub own_sequences: bool,
 }
 
 /// One (problem, solver) row.
@@ -463,6 +467,9 @@ pub fn run(
         let s = build_solver(&sc.solver, Some(name))?;
         solvers.push((name.clone(), s));
     }
+    if opts.own_sequences {
+        return Ok(own_sequences(sc, opts, solvers, inner, sink));
+    }
     let mut runner = Runner {
         solvers,
         opts,
@@ -486,28 +493,7 @@ pub fn run(
         .map(|e| e.to_string())
         .or_else(|| planned.plan.incomplete.as_ref().map(|i| i.reason.clone()));
     let rows = runner.rows;
-    let summary = opts
-        .solvers
-        .iter()
-        .map(|s| {
-            let mine: Vec<&Row> = rows.iter().filter(|r| &r.solver == s).collect();
-            let solved: Vec<&&Row> = mine.iter().filter(|r| r.solved).collect();
-            let logs: Vec<f64> = solved
-                .iter()
-                .filter_map(|r| r.time_ratio)
-                .map(f64::ln)
-                .collect();
-            SolverSummary {
-                solver: s.clone(),
-                problems: mine.len(),
-                solved: solved.len(),
-                reached_best: mine.iter().filter(|r| r.reached_best).count(),
-                time_s: solved.iter().filter_map(|r| r.time_s).sum(),
-                mean_time_ratio: (!logs.is_empty())
-                    .then(|| (logs.iter().sum::<f64>() / logs.len() as f64).exp()),
-            }
-        })
-        .collect();
+    let summary = summaries(&rows, &opts.solvers);
     let starts = if opts.starts > 1 {
         format!(
             "every solver solves each problem from the same start: the problem's own, made from the answers of the reference solver `{}` before it; each bounce problem from the same {} starts (its own and perturbed copies), the best verified optimum kept",
@@ -533,6 +519,148 @@ pub fn run(
         summary,
         reference_incomplete,
     })
+}
+
+/// Per solver: problems, solved, best reached, time, geometric mean of the time ratios.
+fn summaries(rows: &[Row], solvers: &[String]) -> Vec<SolverSummary> {
+    solvers
+        .iter()
+        .map(|s| {
+            let mine: Vec<&Row> = rows.iter().filter(|r| &r.solver == s).collect();
+            let solved: Vec<&&Row> = mine.iter().filter(|r| r.solved).collect();
+            let logs: Vec<f64> = solved
+                .iter()
+                .filter_map(|r| r.time_ratio)
+                .map(f64::ln)
+                .collect();
+            SolverSummary {
+                solver: s.clone(),
+                problems: mine.len(),
+                solved: solved.len(),
+                reached_best: mine.iter().filter(|r| r.reached_best).count(),
+                time_s: solved.iter().filter_map(|r| r.time_s).sum(),
+                mean_time_ratio: (!logs.is_empty())
+                    .then(|| (logs.iter().sum::<f64>() / logs.len() as f64).exp()),
+            }
+        })
+        .collect()
+}
+
+/// Collects the rows of each solver's own sequence ([`CompareOptions::own_sequences`]).
+struct OwnRunner<'a, 'b> {
+    solver: String,
+    tol: Tolerances,
+    rows: &'a mut Vec<Row>,
+    sink: &'a mut dyn FnMut(Event<'_>),
+    inner: &'b mut dyn Progress,
+}
+
+impl Progress for OwnRunner<'_, '_> {
+    fn start(&mut self, problem: &str, n: usize, m: usize) {
+        self.inner.start(problem, n, m);
+    }
+    fn unsolved(&mut self, u: &crate::plan::UnsolvedOut) {
+        self.inner.unsolved(u);
+    }
+    fn problem(&mut self, kind: &str, p: &Problem) {
+        self.inner.problem(kind, p);
+    }
+    fn done(&mut self, r: &crate::plan::ProblemOut) {
+        self.inner.done(r);
+        let e = r
+            .evaluations
+            .map(|e| e.f.calls + e.grad.calls + e.g.calls + e.jac.calls + e.hess.calls);
+        let row = Row {
+            problem: r.name.clone(),
+            kind: r.kind.clone(),
+            n: r.n,
+            m: r.m,
+            solver: self.solver.clone(),
+            status: r.status.clone(),
+            solved: success_status(&r.status) && r.kkt_residual.is_some_and(|k| k <= self.tol.kkt),
+            objective: Some(r.objective),
+            max_violation: Some(r.max_violation),
+            kkt_residual: r.kkt_residual,
+            iterations: r.iterations,
+            evaluations: e,
+            time_s: Some(r.time_s),
+            terms: r.terms.clone(),
+            x: r.x.clone(),
+            error: None,
+            time_ratio: None,
+            dx_best: None,
+            reached_best: false,
+        };
+        (self.sink)(Event::Row(&row));
+        self.rows.push(row);
+    }
+}
+
+/// [`run`] with every solver planning its own sequence; the problems' summaries come once
+/// every sequence is planned.
+fn own_sequences(
+    sc: &Scenario,
+    opts: &CompareOptions,
+    solvers: Vec<(String, Box<dyn Solver>)>,
+    inner: &mut dyn Progress,
+    sink: &mut dyn FnMut(Event<'_>),
+) -> Report {
+    let tol = Tolerances::default();
+    let mut rows: Vec<Row> = Vec::new();
+    let mut incomplete = Vec::new();
+    for (name, s) in &solvers {
+        let mut r = OwnRunner {
+            solver: name.clone(),
+            tol: tol.clone(),
+            rows: &mut rows,
+            sink: &mut *sink,
+            inner: &mut *inner,
+        };
+        let planned = plan_with(sc, s.as_ref(), &mut r, &PlanOptions { keep_going: true });
+        if let Some(why) = planned
+            .error
+            .map(|e| e.to_string())
+            .or_else(|| planned.plan.incomplete.map(|i| i.reason))
+        {
+            incomplete.push(format!("{name}: {why}"));
+        }
+    }
+    let mut sequence: Vec<String> = Vec::new();
+    for r in &rows {
+        if !sequence.contains(&r.problem) {
+            sequence.push(r.problem.clone());
+        }
+    }
+    rows.retain(|r| opts.problems.is_empty() || opts.problems.contains(&r.problem));
+    // Grouped by problem, in sequence order, each problem's rows in solver order.
+    let mut grouped: Vec<Row> = Vec::new();
+    let mut problems = Vec::new();
+    for name in &sequence {
+        let first = grouped.len();
+        grouped.extend(rows.iter().filter(|r| &r.problem == name).cloned());
+        if grouped.len() == first {
+            continue;
+        }
+        let summary = summarise(&mut grouped[first..], &tol);
+        sink(Event::Problem(&summary, &grouped[first..]));
+        problems.push(summary);
+    }
+    Report {
+        schema: COMPARE_SCHEMA.into(),
+        scenario: sc.name.clone(),
+        reference: String::new(),
+        solvers: opts.solvers.clone(),
+        starts: format!(
+            "each solver plans the sequence itself: its own answers make the later problems' starts, each bounce problem from the scenario's {} start(s); once two solvers' answers differ, their later rows are of different problems",
+            sc.settings.bounce_starts
+        ),
+        profile: profile(&grouped, &opts.solvers),
+        summary: summaries(&grouped, &opts.solvers),
+        sequence,
+        rows: grouped,
+        problems,
+        reference_incomplete: (!incomplete.is_empty()).then(|| incomplete.join("; ")),
+    }
 }
 
 /// The header of [`row_line`].

@@ -296,6 +296,63 @@ fn compare_on_two_solvers_reports_every_row_and_writes_json_csv_and_profile() {
     assert_eq!(rows[0]["solved"], false);
     assert_eq!(rows[1]["solved"], true);
     assert_eq!(rep["summary"][0]["solved"], 0);
+    // Several starts of each bounce problem, the same for every solver; or each solver
+    // planning its own sequence.
+    let out = bimanual(&[
+        "compare",
+        s(&sc),
+        "--solvers",
+        "sqp",
+        "--problems",
+        "P1b",
+        "--starts",
+        "2",
+        "--json",
+        s(&json),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(
+        rep["starts"].as_str().unwrap().contains("same 2 starts"),
+        "{rep}"
+    );
+    assert_eq!(rep["rows"].as_array().unwrap().len(), 1, "{rep}");
+    let out = bimanual(&[
+        "compare",
+        s(&sc),
+        "--solvers",
+        "sqp,ipopt",
+        "--own-sequences",
+        "--json",
+        s(&json),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("each solver plans the sequence itself"));
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let pairs: Vec<(&str, &str)> = rep["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["problem"].as_str().unwrap(),
+                r["solver"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        pairs,
+        [
+            ("P1a", "sqp"),
+            ("P1a", "ipopt"),
+            ("P1b", "sqp"),
+            ("P1b", "ipopt")
+        ],
+        "{rep}"
+    );
+    assert_eq!(rep["problems"].as_array().unwrap().len(), 2, "{rep}");
     // A problem the sequence does not have is an error naming those it has.
     let out = bimanual(&[
         "compare",

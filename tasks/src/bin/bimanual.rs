@@ -104,9 +104,14 @@ enum Command {
         /// Only these problems, comma-separated (the sequence is planned whole all the same).
         #[arg(long, value_delimiter = ',')]
         problems: Vec<String>,
-        /// Starts of each bounce problem per solver, the same for every solver (1: its own).
-        #[arg(long, default_value_t = 1)]
-        starts: usize,
+        /// Starts of each bounce problem per solver, the same for every solver (default 1: its
+        /// own; with --own-sequences, the scenario's bounce_starts).
+        #[arg(long)]
+        starts: Option<usize>,
+        /// Each solver plans the sequence itself (its answers make the later problems'
+        /// starts), instead of every solver starting from the reference's sequence.
+        #[arg(long)]
+        own_sequences: bool,
         /// Write the whole comparison as JSON (schema bimanual-compare/1).
         #[arg(long)]
         json: Option<PathBuf>,
@@ -320,6 +325,7 @@ fn run(cli: Cli) -> Result<()> {
             solvers,
             problems,
             starts,
+            own_sequences,
             json,
             csv,
             profile,
@@ -328,6 +334,7 @@ fn run(cli: Cli) -> Result<()> {
             solvers,
             problems,
             starts,
+            own_sequences,
             json.as_deref(),
             csv.as_deref(),
             profile.as_deref(),
@@ -464,16 +471,21 @@ fn compare_cmd(
     path: &std::path::Path,
     solvers: Vec<String>,
     problems: Vec<String>,
-    starts: usize,
+    starts: Option<usize>,
+    own_sequences: bool,
     json: Option<&std::path::Path>,
     csv: Option<&std::path::Path>,
     profile: Option<&std::path::Path>,
 ) -> Result<()> {
     use tasks::compare::{problem_lines, row_header, row_line, summary_lines, Event};
-    let sc = Scenario::from_file(path)?;
-    if starts == 0 {
+    let mut sc = Scenario::from_file(path)?;
+    if starts == Some(0) {
         anyhow::bail!("--starts must be at least 1");
     }
+    if let (true, Some(k)) = (own_sequences, starts) {
+        sc.settings.bounce_starts = k;
+    }
+    let starts = starts.unwrap_or(1);
     let solvers = if solvers.is_empty() {
         // Every available backend that takes these problems (Clarabel takes no nonlinear row).
         all_solvers()
@@ -488,18 +500,26 @@ fn compare_cmd(
         solvers,
         problems,
         starts,
+        own_sequences,
     };
     let reference = build_solver(&sc.solver, None)?;
     println!("compare on `{}`: {}", sc.name, opts.solvers.join(", "));
-    println!(
-        "every solver solves each problem from the same start: the problem's own, made from the answers of the reference solver `{}` before it{}",
-        reference.name(),
-        if starts > 1 {
-            format!("; each bounce problem from the same {starts} starts")
-        } else {
-            String::new()
-        }
-    );
+    if own_sequences {
+        println!(
+            "each solver plans the sequence itself: its own answers make the later problems' starts, each bounce problem from {} start(s); once two solvers' answers differ, their later rows are of different problems",
+            sc.settings.bounce_starts
+        );
+    } else {
+        println!(
+            "every solver solves each problem from the same start: the problem's own, made from the answers of the reference solver `{}` before it{}",
+            reference.name(),
+            if starts > 1 {
+                format!("; each bounce problem from the same {starts} starts")
+            } else {
+                String::new()
+            }
+        );
+    }
     println!("{}", row_header());
     let mut sink = |e: Event<'_>| match e {
         Event::Row(r) => println!("{}", row_line(r)),
