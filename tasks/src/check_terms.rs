@@ -84,6 +84,9 @@ struct Checker<'a> {
 }
 
 impl Progress for Checker<'_> {
+    fn observer(&mut self, problem: &str, solver: &str) -> Option<Box<dyn backends::Observer>> {
+        self.inner.observer(problem, solver)
+    }
     fn start(&mut self, problem: &str, n: usize, m: usize) {
         self.inner.start(problem, n, m);
     }

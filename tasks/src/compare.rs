@@ -275,6 +275,9 @@ impl Runner<'_, '_> {
 }
 
 impl Progress for Runner<'_, '_> {
+    fn observer(&mut self, problem: &str, solver: &str) -> Option<Box<dyn backends::Observer>> {
+        self.inner.observer(problem, solver)
+    }
     fn start(&mut self, problem: &str, n: usize, m: usize) {
         self.inner.start(problem, n, m);
     }
@@ -556,6 +559,9 @@ struct OwnRunner<'a, 'b> {
 }
 
 impl Progress for OwnRunner<'_, '_> {
+    fn observer(&mut self, problem: &str, solver: &str) -> Option<Box<dyn backends::Observer>> {
+        self.inner.observer(problem, solver)
+    }
     fn start(&mut self, problem: &str, n: usize, m: usize) {
         self.inner.start(problem, n, m);
     }

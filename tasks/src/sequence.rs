@@ -74,6 +74,11 @@ pub trait Progress {
     fn unsolved(&mut self, _u: &UnsolvedOut) {}
     /// A problem was solved (or not: its row's status says).
     fn done(&mut self, _row: &ProblemOut) {}
+    /// An observer of the planner's solve of `problem` by `solver` about to start (progress
+    /// inside a long solve, issue 14), if any; not asked for multistart solves.
+    fn observer(&mut self, _problem: &str, _solver: &str) -> Option<Box<dyn backends::Observer>> {
+        None
+    }
 }
 
 /// Progress that says nothing.
@@ -217,8 +222,11 @@ impl Planner<'_> {
                 w.result
             })
         } else {
-            self.solver
-                .solve(p, &Start::of(p), &mut backends::NoObserver)
+            let mut obs = self
+                .progress
+                .observer(name, self.solver.name())
+                .unwrap_or_else(|| Box::new(backends::NoObserver));
+            self.solver.solve(p, &Start::of(p), obs.as_mut())
         };
         let r = r.map_err(|e| PlanError::Solver {
             problem: name.to_string(),

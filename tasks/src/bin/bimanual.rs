@@ -173,6 +173,12 @@ impl Progress for Printer {
     fn start(&mut self, problem: &str, n: usize, m: usize) {
         eprintln!("solving {problem} ({n} variables, {m} rows) ...");
     }
+    fn observer(&mut self, problem: &str, solver: &str) -> Option<Box<dyn backends::Observer>> {
+        // A line that updates on a terminal only (issue 14).
+        Some(Box::new(tasks::compare::LiveLine::new(format!(
+            "  {problem} {solver}"
+        ))))
+    }
     fn done(&mut self, r: &ProblemOut) {
         if let Some(w) = &r.working_set {
             eprintln!(
@@ -370,6 +376,9 @@ struct LiveRegress<'a> {
 }
 
 impl Progress for LiveRegress<'_> {
+    fn observer(&mut self, problem: &str, solver: &str) -> Option<Box<dyn backends::Observer>> {
+        self.printer.observer(problem, solver)
+    }
     fn start(&mut self, problem: &str, n: usize, m: usize) {
         self.printer.start(problem, n, m);
     }
