@@ -76,15 +76,21 @@ impl Problem {
 
 /// The measured class of one compiled entry at the given full points.
 fn measure(c: &Compiled, points: &[Vec<f64>]) -> Class {
+    measure_where(c, points).0
+}
+
+/// [`measure`], with the plan and the point at which the class found was first seen (`None`
+/// for a linear entry).
+fn measure_where(c: &Compiled, points: &[Vec<f64>]) -> (Class, Option<(usize, usize)>) {
     let mut rng = Xorshift(0x2545_f491_4f6c_dd1d);
     let w: Vec<f64> = (0..c.rows_per_block)
         .map(|_| 1.0 + 0.5 * rng.next())
         .collect();
-    let mut class = Class::Linear;
-    for p in &c.plans {
+    let (mut class, mut seen) = (Class::Linear, None);
+    for (b, p) in c.plans.iter().enumerate() {
         let k = p.inputs.len();
         let mut first: Option<Vec<f64>> = None;
-        for full in points {
+        for (at, full) in points.iter().enumerate() {
             let local: Vec<f64> = p.inputs.iter().map(|&v| full[v]).collect();
             let mut h = vec![0.0; k * k];
             let ok = catch_unwind(AssertUnwindSafe(|| {
@@ -92,10 +98,10 @@ fn measure(c: &Compiled, points: &[Vec<f64>]) -> Class {
             }))
             .is_ok();
             if !ok || h.iter().any(|v| !v.is_finite()) {
-                return Class::Nonlinear;
+                return (Class::Nonlinear, Some((b, at)));
             }
-            if h.iter().any(|&v| v != 0.0) {
-                class = class.max(Class::Quadratic);
+            if class == Class::Linear && h.iter().any(|&v| v != 0.0) {
+                (class, seen) = (Class::Quadratic, Some((b, at)));
             }
             match &first {
                 None => first = Some(h),
@@ -105,13 +111,54 @@ fn measure(c: &Compiled, points: &[Vec<f64>]) -> Class {
                         .zip(&h)
                         .all(|(a, b)| (a - b).abs() <= SAME_HESSIAN * a.abs().max(b.abs()));
                     if !same {
-                        return Class::Nonlinear;
+                        return (Class::Nonlinear, Some((b, at)));
                     }
                 }
             }
         }
     }
-    class
+    (class, seen)
+}
+
+impl Problem {
+    /// Refuses a term or family declared [`Class::Linear`] or [`Class::Quadratic`] whose
+    /// measured class ([`Problem::measured_classes`]) is higher: a backend would drop the
+    /// curvature of a "linear" family (no Hessian) or take a "quadratic" one for a constant
+    /// matrix (Clarabel). Declared [`Class::Nonlinear`] is never refused (it only costs
+    /// work). Called by [`Model::compile`].
+    pub(crate) fn check_declared_classes(&self) -> Result<(), ModelError> {
+        let declared_low = |c: &Compiled| c.entry.class < Class::Nonlinear;
+        let entries = self
+            .terms
+            .iter()
+            .map(|t| ("objective term", t))
+            .chain(self.families.iter().map(|f| ("constraint family", f)));
+        let mut points: Option<Vec<Vec<f64>>> = None;
+        for (kind, c) in entries.filter(|(_, c)| declared_low(c)) {
+            let points = points.get_or_insert_with(|| self.class_points());
+            let (measured, seen) = measure_where(c, points);
+            if measured > c.entry.class {
+                let (b, at) = seen.unwrap_or((0, 0));
+                return Err(ModelError::WrongClass {
+                    kind,
+                    name: c
+                        .entry
+                        .members
+                        .first()
+                        .map_or(c.entry.name.clone(), |m| m.name.clone()),
+                    declared: c.entry.class,
+                    measured,
+                    block: c.block_label(b),
+                    at: if at == 0 {
+                        "the start"
+                    } else {
+                        "a point near the start"
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Model {

@@ -103,10 +103,13 @@ impl Model {
     /// the Jacobian and of the Hessian from which variables each block reads.
     ///
     /// Terms and families of class [`Class::Auto`] get their measured class first
-    /// ([`Problem::measured_classes`]).
+    /// ([`Problem::measured_classes`]); one declared linear or quadratic whose measured class is
+    /// higher is refused ([`ModelError::WrongClass`], naming it and the block).
     pub fn compile(mut self) -> Result<Problem, ModelError> {
         self.resolve_auto_classes()?;
-        self.compile_declared()
+        let p = self.compile_declared()?;
+        p.check_declared_classes()?;
+        Ok(p)
     }
 
     /// [`Model::compile`] with the classes as declared (a [`Class::Auto`] left in counts as nonlinear).

@@ -125,6 +125,25 @@ pub enum ModelError {
     /// The model has no objective term.
     #[error("the model has no objective term; add one (a constant zero term is fine)")]
     NoObjective,
+    /// A term or family declared linear or quadratic whose exact second derivatives say
+    /// otherwise ([`crate::Problem::measured_classes`]): backends would drop or freeze its
+    /// curvature. Declare its class as measured, or [`crate::Class::Auto`].
+    #[error("{kind} `{name}` is declared {declared}, but its exact second derivatives make it \
+             {measured} (block `{block}`, at {at}); declare it {measured} or auto")]
+    WrongClass {
+        /// "objective term" or "constraint family".
+        kind: &'static str,
+        /// The term or family (for a group, its first member).
+        name: String,
+        /// The class declared.
+        declared: crate::Class,
+        /// The class measured.
+        measured: crate::Class,
+        /// The label of the first block found above the declared class.
+        block: String,
+        /// Where it was found: "the start" or "a point near the start".
+        at: &'static str,
+    },
 }
 
 /// An evaluation of the model that could not be completed.

@@ -61,6 +61,7 @@ mod model;
 mod multipliers;
 mod problem;
 mod report;
+mod second_order;
 mod stats;
 mod vars;
 
@@ -70,6 +71,7 @@ pub use error::{EvalError, ModelError};
 pub use index::{Dim, IndexRange, IndexSet};
 pub use model::{Class, FamilyBuilder, GroupBuilder, Model, TermBuilder, VarsBuilder};
 pub use multipliers::CANDIDATE_SLACK;
+pub use second_order::{SecondOrder, ACTIVE_SLACK};
 pub use problem::{FamilyInfo, Problem};
 pub use report::{
     FamilyCheck, FamilyStats, FamilyViolation, KktReport, Multipliers, PointReport, Statistics,

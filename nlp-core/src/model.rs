@@ -186,6 +186,41 @@ impl Model {
         }
     }
 
+    /// Changes the declared class of the objective term or constraint family `name` (a group
+    /// by any of its members' names: the members share one block, hence one class), e.g. to
+    /// [`Class::Auto`] to let [`Model::compile`] measure it.
+    pub fn set_class(&mut self, name: &str, class: Class) -> Result<(), ModelError> {
+        let entry = self.terms.iter_mut().find(|t| t.name == name).or_else(|| {
+            self.families
+                .iter_mut()
+                .find(|f| f.name == name || f.members.iter().any(|m| m.name == name))
+        });
+        match entry {
+            Some(e) => {
+                e.class = class;
+                Ok(())
+            }
+            None => Err(ModelError::UnknownName {
+                kind: "objective term or constraint family",
+                name: name.to_string(),
+            }),
+        }
+    }
+
+    /// The names of the objective terms, then of the families (a group by its members), in
+    /// declaration order.
+    pub fn entry_names(&self) -> Vec<String> {
+        self.terms
+            .iter()
+            .map(|t| t.name.clone())
+            .chain(
+                self.families
+                    .iter()
+                    .flat_map(|f| f.members.iter().map(|m| m.name.clone())),
+            )
+            .collect()
+    }
+
     fn name_taken(&self, name: &str) -> Option<&'static str> {
         if self.groups.iter().any(|g| g.name == name) {
             Some("variable group")

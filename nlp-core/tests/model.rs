@@ -291,7 +291,42 @@ fn chain_structure_with_a_fixed_variable() {
 }
 
 #[test]
-fn linear_family_contributes_no_hessian_and_curvature_is_flagged() {
+fn linear_family_contributes_no_hessian_and_a_false_declaration_is_refused() {
+    let declare = |class: Class| {
+        let mut m = Model::new("lin");
+        let x = m.variables("x", 2).add().unwrap();
+        m.objective("f", SumSq)
+            .reads(&[x.at(0)])
+            .class(Class::Quadratic)
+            .add()
+            .unwrap();
+        m.constraints("liar", IndexSet::scalar(), Product)
+            .reads(&[x.all()])
+            .class(class)
+            .add()
+            .unwrap();
+        m
+    };
+    // Declared linear but x0 * x1 is not: nlp-core would skip its Hessian, so compile refuses
+    // it (issue 17), naming the family, both classes and the block.
+    match declare(Class::Linear).compile() {
+        Err(ModelError::WrongClass {
+            name,
+            declared,
+            measured,
+            block,
+            ..
+        }) => {
+            assert_eq!(name, "liar");
+            assert_eq!((declared, measured), (Class::Linear, Class::Quadratic));
+            assert_eq!(block, "liar");
+        }
+        other => panic!("{:?}", other.map(|p| p.m())),
+    }
+    // Declared as measured, it contributes its Hessian entry; a truly linear family adds none.
+    let p = declare(Class::Auto).compile().unwrap();
+    assert_eq!(p.families()[0].class, Class::Quadratic);
+    assert!(p.hessian_structure().0.len() > 1);
     let mut m = Model::new("lin");
     let x = m.variables("x", 2).add().unwrap();
     m.objective("f", SumSq)
@@ -299,23 +334,20 @@ fn linear_family_contributes_no_hessian_and_curvature_is_flagged() {
         .class(Class::Quadratic)
         .add()
         .unwrap();
-    // Declared linear but x0 * x1 is not: nlp-core skips its Hessian, the check flags it.
-    m.constraints("liar", IndexSet::scalar(), Product)
-        .reads(&[x.all()])
+    m.constraints("identity", IndexSet::scalar(), Identity)
+        .reads(&[x.at(1)])
         .class(Class::Linear)
         .add()
         .unwrap();
     let p = m.compile().unwrap();
-    assert_eq!(p.m(), 1);
-    // Only the objective's (0, 0): the linear family adds no Hessian entry.
+    // Only the objective's (0, 0).
     assert_eq!(p.hessian_structure().0.len(), 1);
-    let checks = p
+    for c in p
         .check_derivatives(&[1.0, 2.0], &CheckOptions::default())
-        .unwrap();
-    let liar = checks.iter().find(|c| c.name == "liar").unwrap();
-    assert!(liar.curvature_if_linear > 0.5 && !liar.passed, "{liar:?}");
-    let f = checks.iter().find(|c| c.name == "f").unwrap();
-    assert!(f.passed, "{f:?}");
+        .unwrap()
+    {
+        assert!(c.passed, "{c:?}");
+    }
 }
 
 // ---------------------------------------------------------------- reports
