@@ -73,7 +73,14 @@ impl fmt::Display for Comparison {
         let mut notes = Vec::new();
         for row in &self.rows {
             let line = match &row.outcome {
-                Ok(r) => vec![
+                Ok(r) => {
+                    // A failure with more to say than its name (not verified, infeasible, an
+                    // evaluation error) says it under the table.
+                    let full = r.status.to_string();
+                    if !r.status.is_success() && full != r.status.short() {
+                        notes.push(format!("{}: {full}", row.solver));
+                    }
+                    vec![
                     row.solver.clone(),
                     r.status.short().to_string(),
                     format!("{:.10e}", r.objective()),
@@ -84,7 +91,8 @@ impl fmt::Display for Comparison {
                     ms(r.time_total),
                     ms(r.time_in_solver),
                     ms(r.time_in_evaluations),
-                ],
+                    ]
+                }
                 Err(why) => {
                     notes.push(format!("{}: {why}", row.solver));
                     let mut l = vec![row.solver.clone(), "not run".into()];

@@ -43,7 +43,7 @@ pub use ipopt::{Hessian, Ipopt, IpoptSettings, IpoptSettingsBuilder, MuStrategy,
 pub use multistart::{solve_multistart, MultiStartOptions, MultiStartSolve, StartOutcome};
 pub use nlopt::{Algorithm, Nlopt, NloptSettings, NloptSettingsBuilder};
 pub use observer::{Iterate, NoObserver, Observer, Recorder};
-pub use result::{SolveResult, BOUNDS, VERIFY_KKT_TOL};
+pub use result::{SolveResult, BOUNDS, SECOND_ORDER_TOL, VERIFY_KKT_TOL};
 pub use solver::{Availability, SettingsError, Solver, SolverError, Start, Unsupported};
 pub use sqp::{Sqp, SqpSettings};
 pub use status::Status;

@@ -170,10 +170,13 @@ pub(crate) fn recheck(
                             worst_family,
                             violation,
                         }
-                    } else if estimated.is_some() {
+                    } else if let Some(m) = &estimated {
                         match unverified(p, &raw.x, &report) {
                             Some(status) => status,
-                            None => raw.status.clone(),
+                            None => match not_minimum(p, &raw.x, m) {
+                                Some(status) => status,
+                                None => raw.status.clone(),
+                            },
                         }
                     } else {
                         raw.status.clone()
@@ -205,6 +208,26 @@ fn unverified(p: &Problem, x: &[f64], report: &PointReport) -> Option<Status> {
             worst_variable: kkt.worst_variable.clone(),
         })
     }
+}
+
+/// The bound on negative curvature of a first-order point found without multipliers:
+/// [`Status::NotMinimum`] when the least curvature of the Lagrangian along the active rows
+/// ([`nlp_core::Problem::second_order`]) is below `-SECOND_ORDER_TOL max(1, |H|_max)`. The
+/// multipliers it uses are estimated to a KKT residual of [`VERIFY_KKT_TOL`], so the curvature
+/// they give is uncertain by about that much times the rows' second derivatives; a thousand
+/// times more is a margin against calling a minimum a saddle (a choice of this project).
+pub const SECOND_ORDER_TOL: f64 = 1e-3;
+
+/// [`Status::NotMinimum`] when the second-order check finds negative curvature; `None` when
+/// it does not, or when it cannot be evaluated (the first-order verification stands).
+fn not_minimum(p: &Problem, x: &[f64], m: &nlp_core::Multipliers) -> Option<Status> {
+    let so = p.second_order(x, m).ok()?;
+    let tolerance = SECOND_ORDER_TOL * so.scale;
+    (so.min_curvature < -tolerance).then(|| Status::NotMinimum {
+        curvature: so.min_curvature,
+        tolerance,
+        worst_variable: so.worst_variable,
+    })
 }
 
 /// [`Status::EvaluationError`] for an error, naming its family.

@@ -20,6 +20,7 @@
 //! | [`Failed`](Status::Failed) | `Unrecoverable_Exception` (-100), `NonIpopt_Exception_Thrown` (-101), `Insufficient_Memory` (-102), `Internal_Error` (-199), any unknown code | `FAILURE` (-1), `OUT_OF_MEMORY` (-3), any unknown code | `Unsolved` |
 //! | [`ReportedSuccessButInfeasible`](Status::ReportedSuccessButInfeasible) | a success code (0, 1, 6) at a point the model finds infeasible | a success code (1–4) likewise | `Solved` / `AlmostSolved` likewise |
 //! | [`NotVerified`](Status::NotVerified) | – (Ipopt gives multipliers) | a success code (1–4) at a feasible point whose KKT residual, with the model's estimated multipliers, is above tolerance | – |
+//! | [`NotMinimum`](Status::NotMinimum) | – | a success code (1–4) at a verified first-order point where the Lagrangian has negative curvature along the active rows (a saddle point) | – |
 
 use nlp_core::EvalError;
 
@@ -81,6 +82,20 @@ pub enum Status {
         /// The variable where stationarity is worst.
         worst_variable: String,
     },
+    /// The solver reported success without multipliers (NLopt), the model verified the point
+    /// to first order with its estimated multipliers, but the Hessian of the Lagrangian has
+    /// negative curvature along a direction that keeps every active row and bound
+    /// ([`nlp_core::Problem::second_order`]): a first-order point that is not a local minimum
+    /// (a saddle point). Never reported as success.
+    NotMinimum {
+        /// The least curvature found (the smallest eigenvalue of the reduced Hessian).
+        curvature: f64,
+        /// The bound below which it proves the point is no minimum
+        /// ([`crate::SECOND_ORDER_TOL`] times the Hessian's scale).
+        tolerance: f64,
+        /// The variable with the largest component of that direction.
+        worst_variable: String,
+    },
     /// Any other failure; the text says what the solver reported.
     Failed(String),
 }
@@ -111,6 +126,7 @@ impl Status {
             Status::InvalidProblem => "invalid-problem",
             Status::ReportedSuccessButInfeasible { .. } => "success-but-infeasible",
             Status::NotVerified { .. } => "not-verified",
+            Status::NotMinimum { .. } => "not-a-minimum",
             Status::Failed(_) => "failed",
         }
     }
@@ -136,6 +152,16 @@ impl std::fmt::Display for Status {
                 "stopped, not a verified optimum: the model's KKT residual with its estimated \
                  multipliers is {kkt_residual:.3e} > {tolerance:.1e} (worst stationarity at \
                  `{worst_variable}`)"
+            ),
+            Status::NotMinimum {
+                curvature,
+                tolerance,
+                worst_variable,
+            } => write!(
+                f,
+                "first-order point, not a local minimum: the Lagrangian's curvature along a \
+                 direction that keeps every active row is {curvature:.3e} < -{tolerance:.1e} \
+                 (largest at `{worst_variable}`)"
             ),
             Status::Failed(why) => write!(f, "failed: {why}"),
             other => f.write_str(other.short()),
