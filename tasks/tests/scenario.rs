@@ -165,6 +165,36 @@ fn a_solver_failure_is_an_error() {
     );
 }
 
+/// A solver's success that the model cannot verify (SLSQP stopped on the bounce problem by a
+/// loose `xtol_rel`, `NLOPT_XTOL_REACHED` at a feasible point whose KKT residual with the
+/// model's estimated multipliers is far above tolerance) is refused like an infeasible one:
+/// the plan stops at that problem, naming the status (issue 17). With `xtol_rel` 1e-8 the same
+/// plan is solved.
+#[test]
+fn a_not_verified_result_is_refused_like_an_infeasible_one() {
+    let sc = parse(&one_reach(
+        725.0,
+        750.0,
+        "[solver]\nname = \"slsqp\"\n[solver.slsqp]\nftol_rel = 1e-6\nxtol_rel = 1e-3\n",
+    ))
+    .unwrap();
+    let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+    match plan(&sc, s.as_ref(), &mut Quiet).unwrap_err() {
+        PlanError::Unsolved {
+            problem, status, ..
+        } => {
+            assert_eq!(problem, "P1b");
+            assert!(status.contains("not a verified optimum"), "{status}");
+            assert!(status.contains("XTOL_REACHED"), "{status}");
+        }
+        e => panic!("{e}"),
+    }
+    let tight = "[solver]\nname = \"slsqp\"\n[solver.slsqp]\nftol_rel = 1e-6\nxtol_rel = 1e-8\n";
+    let sc = parse(&one_reach(725.0, 750.0, tight)).unwrap();
+    let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+    plan(&sc, s.as_ref(), &mut Quiet).unwrap();
+}
+
 #[test]
 fn the_speed_settings_are_read_and_off_by_default() {
     let sc = parse(&one_reach(600.0, 300.0, "")).unwrap();

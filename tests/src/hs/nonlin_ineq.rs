@@ -562,15 +562,18 @@ block!(
 /// `0.0001 <= x12, x13 <= 150`; start (0.5, 0.8, 0.9, 0.1, 0.14, 0.5, 489, 80, 650, 450, 150,
 /// 150, 150) (infeasible); `f* = 97.5875096`.
 ///
-/// The collection lists `f* = 97.5884089805` at (0.8037703, 0.8999860, 0.9709724, 0.1,
-/// 0.1908154, 0.4605717, 574.0803, 74.08043, 500.0162, 0.1, 20.23413, 77.34755, 0.00673039), a
-/// point that is not a stationary point: Schittkowski's own Fortran of the collection (PROB.FOR,
-/// TP116) flags that solution as not exact (`LEX = .FALSE.`), and as transcribed here it violates
-/// `x5 x7 - x1 x8 - x4 x7 + x4 x8 >= 0` by 2.7e-4. The reference is therefore the local
-/// optimum that Ipopt reaches from the start, 97.5875096 (feasible to 1e-8, its multipliers
-/// verified by the model's KKT check), and no published point is kept (the transcription check
-/// then evaluates the start). SLSQP and `sqp` reach another stationary point from the start,
-/// 97.5910344.
+/// The collection lists `f* = 97.5884089805` (the book prints 97.588409) at a point that
+/// Schittkowski's own Fortran of the collection (PROB.FOR, TP116: `XEX`, 12 digits) flags as
+/// not exact (`LEX = .FALSE.`). That point is feasible in this formulation (which agrees term by
+/// term with TP116 and with CUTEst's HS116.SIF), but its active rows are slightly inside their
+/// bounds: it is not a stationary point. Ipopt started there, or at the book's start, ends at
+/// 97.5875096 (feasible, multipliers verified by the model's KKT check), and the gap is what
+/// the multipliers there predict from the listed point's slacks to first order
+/// (`f(listed) - f* = sum |lambda_i| slack_i`): the test
+/// `hygiene::hs116_reference_is_the_local_optimum_just_below_the_listed_point` checks all of
+/// it and prints the numbers. The reference here is therefore 97.5875096, the local optimum of the published
+/// formulation, and no published point is kept (the transcription check then evaluates the
+/// start). SLSQP and `sqp` reach another stationary point from the start, 97.5910344.
 ///
 /// Source: Hock & Schittkowski (1981), problem 116 (as in CUTEst's HS116.SIF, which also
 /// merges g4 and g5 into one ranged row); Schittkowski (2009), problem 116, for the listed

@@ -7,3 +7,4 @@
 mod catalogue;
 mod checks;
 mod hs;
+mod hygiene;
