@@ -43,6 +43,7 @@ mod geometry;
 mod hand;
 mod object;
 mod robot;
+pub mod solid;
 
 pub use arm::{ArmModel, ArmPose, SphereRadii, N_JOINTS, N_SPHERES};
 pub use error::{GripError, ModelError, ObjectError};
@@ -54,6 +55,7 @@ pub use geometry::{
 pub use hand::Hand;
 pub use object::CarriedObject;
 pub use robot::{Robot, AROS_TOML};
+pub use solid::{PreparedSolid, Solid, SolidKind};
 
 /// Which arm-hand.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -5,6 +5,7 @@ mod geometry;
 mod grip;
 mod kinematics;
 mod loading;
+mod solids;
 
 /// A small deterministic generator (splitmix64), so that "random postures" are reproducible.
 pub struct Rng(u64);
