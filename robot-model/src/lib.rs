@@ -53,7 +53,7 @@ pub use geometry::{
     Ellipsoid, PreparedEllipsoid, Torso,
 };
 pub use hand::Hand;
-pub use object::CarriedObject;
+pub use object::{held_cylinder, CarriedObject};
 pub use robot::{Robot, AROS_TOML};
 pub use solid::{PreparedSolid, Solid, SolidKind};
 

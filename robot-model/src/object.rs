@@ -22,6 +22,9 @@ pub struct CarriedObject {
     pub radius: f64,
     /// Number of spheres (1 puts one at the centre).
     pub count: usize,
+    /// Half the declared cylinder's height (mm): the object itself is the cylinder of radius
+    /// `radius` and this half-height about `centre` along `axis` ([`CarriedObject::solid`]).
+    pub half_height: f64,
 }
 
 impl CarriedObject {
@@ -63,7 +66,14 @@ impl CarriedObject {
             half_span: (0.5 * (height - diameter)).max(0.0),
             radius: 0.5 * diameter,
             count,
+            half_height: 0.5 * height,
         })
+    }
+
+    /// The declared cylinder in W, given the hand frame 7: what the object is, of which the
+    /// spheres are an inner model.
+    pub fn solid(&self, palm: &Frame<f64>) -> crate::PreparedSolid {
+        held_cylinder(palm, self.centre, self.axis, self.radius, self.half_height)
     }
 
     /// The sphere centres in the hand frame 7 (mm).
@@ -87,5 +97,44 @@ impl CarriedObject {
             .into_iter()
             .map(|q| palm.apply_f64(q))
             .collect()
+    }
+}
+
+/// The cylinder of `radius` and `half_height` about `centre` along `axis` (both in the hand
+/// frame 7), placed in W by `palm` (frame 7).
+pub fn held_cylinder(
+    palm: &Frame<f64>,
+    centre: [f64; 3],
+    axis: [f64; 3],
+    radius: f64,
+    half_height: f64,
+) -> crate::PreparedSolid {
+    let c = palm.apply_f64(centre);
+    let rot = |v: [f64; 3]| -> [f64; 3] {
+        std::array::from_fn(|i| palm.x[i] * v[0] + palm.y[i] * v[1] + palm.z[i] * v[2])
+    };
+    let z = rot(axis);
+    // Any two unit vectors completing the axis: a cylinder is symmetric about it.
+    let a = if z[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let d = a[0] * z[0] + a[1] * z[1] + a[2] * z[2];
+    let x = [a[0] - d * z[0], a[1] - d * z[1], a[2] - d * z[2]];
+    let n = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    let x = [x[0] / n, x[1] / n, x[2] / n];
+    let y = [
+        z[1] * x[2] - z[2] * x[1],
+        z[2] * x[0] - z[0] * x[2],
+        z[0] * x[1] - z[1] * x[0],
+    ];
+    crate::PreparedSolid {
+        kind: crate::SolidKind::Cylinder {
+            radius,
+            half_height,
+        },
+        centre: c,
+        rotation: std::array::from_fn(|i| [x[i], y[i], z[i]]),
     }
 }

@@ -140,6 +140,18 @@ impl Solid {
         }
     }
 
+    /// The ellipsoid inscribed in it (the same half-extents and pose): a smooth inner model.
+    /// The planner solves with these first, a relaxation whose rows are smooth everywhere, and
+    /// then with the declared solids from that answer (issue 11).
+    pub fn inscribed_ellipsoid(&self) -> Solid {
+        Solid {
+            kind: SolidKind::Ellipsoid {
+                semi_axes: self.kind.half_extents(),
+            },
+            ..self.clone()
+        }
+    }
+
     /// The rotation of its axes in W (rows).
     pub fn rotation(&self) -> [[f64; 3]; 3] {
         let [phi, psi, gamma] = self.euler;
@@ -164,6 +176,11 @@ impl Solid {
     /// The exact signed distance from `p` to the solid (mm): negative inside.
     pub fn signed_distance(&self, p: [f64; 3]) -> f64 {
         self.prepared().signed_distance(p)
+    }
+
+    /// The signed clearance of a sphere of centre `p` and `radius` (mm): `sd(p) - radius`.
+    pub fn exact_clearance(&self, p: [f64; 3], radius: f64) -> f64 {
+        self.prepared().exact_clearance(p, radius)
     }
 }
 
@@ -233,9 +250,73 @@ impl PreparedSolid {
         -self.sd(p) + (radius + clearance)
     }
 
+    /// The former model's row, a smooth relaxation of [`PreparedSolid::row`]: the ellipsoid
+    /// inscribed in the solid (its half-extents as semi-axes) inflated by `radius + clearance`
+    /// along each axis, `1 - sum (q_i / (h_i + radius + clearance))^2` (dimensionless, `<= 0`
+    /// outside). Its feasible set contains the exact row's (the inflated ellipsoid lies inside
+    /// the solid grown by `radius + clearance`); the planner solves with it first to find its
+    /// way without the kinks of the exact distances, then with [`PreparedSolid::row`] from that
+    /// answer.
+    #[inline]
+    pub fn relaxed_row<S: Scalar>(&self, p: &Vec3<S>, radius: f64, clearance: f64) -> S {
+        let q = self.local(p);
+        let h = self.kind.half_extents();
+        let mut out = S::one();
+        for i in 0..3 {
+            let u = q[i] * (1.0 / (h[i] + radius + clearance));
+            out -= u * u;
+        }
+        out
+    }
+
     /// The signed clearance of a sphere (`sd(p) - radius`, mm), in `f64`.
     pub fn exact_clearance(&self, p: [f64; 3], radius: f64) -> f64 {
         self.signed_distance(p) - radius
+    }
+
+    /// The point of the solid's surface nearest to `p` (W, mm), for drawing.
+    pub fn closest_point(&self, p: [f64; 3]) -> [f64; 3] {
+        let q = self.local(&p);
+        let local = match self.kind {
+            SolidKind::Ellipsoid { semi_axes } => point_ellipsoid(semi_axes, q).point,
+            SolidKind::Box { half } => {
+                let d: [f64; 3] = std::array::from_fn(|i| q[i].abs() - half[i]);
+                let mut x: [f64; 3] = std::array::from_fn(|i| q[i].clamp(-half[i], half[i]));
+                if d.iter().all(|&v| v <= 0.0) {
+                    // Inside: onto the nearest face.
+                    let i = (0..3).fold(0, |m, i| if d[i] > d[m] { i } else { m });
+                    x[i] = half[i].copysign(q[i]);
+                }
+                x
+            }
+            SolidKind::Cylinder {
+                radius,
+                half_height,
+            } => {
+                let rho = q[0].hypot(q[1]);
+                let (u, v) = (rho - radius, q[2].abs() - half_height);
+                let radial = |r: f64| {
+                    if rho > 0.0 {
+                        [q[0] * r / rho, q[1] * r / rho]
+                    } else {
+                        [r, 0.0]
+                    }
+                };
+                if u <= 0.0 && v <= 0.0 && u >= v {
+                    let [a, b] = radial(radius);
+                    [a, b, q[2]]
+                } else if u <= 0.0 && v <= 0.0 {
+                    [q[0], q[1], half_height.copysign(q[2])]
+                } else {
+                    let [a, b] = radial(rho.min(radius));
+                    [a, b, q[2].clamp(-half_height, half_height)]
+                }
+            }
+        };
+        let r = &self.rotation;
+        std::array::from_fn(|i| {
+            self.centre[i] + r[i][0] * local[0] + r[i][1] * local[1] + r[i][2] * local[2]
+        })
     }
 }
 
@@ -283,8 +364,17 @@ pub fn box_signed_distance<S: Scalar>(half: [f64; 3], q: &Vec3<S>) -> S {
         let a = if q[i].value() < 0.0 { -q[i] } else { q[i] };
         a - half[i]
     });
-    let positive: Vec<S> = d.iter().copied().filter(|v| v.value() > 0.0).collect();
-    match positive.len() {
+    let mut count = 0;
+    let mut one = S::zero();
+    let mut squares = S::zero();
+    for v in &d {
+        if v.value() > 0.0 {
+            count += 1;
+            one = *v;
+            squares += *v * *v;
+        }
+    }
+    match count {
         0 => {
             let mut m = d[0];
             for v in &d[1..] {
@@ -294,8 +384,8 @@ pub fn box_signed_distance<S: Scalar>(half: [f64; 3], q: &Vec3<S>) -> S {
             }
             m
         }
-        1 => positive[0],
-        _ => positive.iter().fold(S::zero(), |acc, v| acc + *v * *v).sqrt(),
+        1 => one,
+        _ => squares.sqrt(),
     }
 }
 
@@ -315,7 +405,11 @@ pub fn box_signed_distance<S: Scalar>(half: [f64; 3], q: &Vec3<S>) -> S {
 /// pointing outwards, not a distance.
 pub fn ellipsoid_signed_distance<S: Scalar>(e: &[f64], q: &[S]) -> S {
     let n = e.len();
-    let y: Vec<f64> = q.iter().take(n).map(|v| v.value()).collect();
+    let mut yb = [0.0; 3];
+    for (y, v) in yb.iter_mut().zip(q.iter().take(n)) {
+        *y = v.value();
+    }
+    let y = &yb[..n];
     let e_min = e.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     let surrogate = || {
         let s = (0..n).fold(S::zero(), |acc, i| {
@@ -324,7 +418,7 @@ pub fn ellipsoid_signed_distance<S: Scalar>(e: &[f64], q: &[S]) -> S {
         });
         (s.sqrt() - 1.0) * e_min
     };
-    let Some(t) = ellipsoid_root(e, &y) else {
+    let Some(t) = ellipsoid_root(e, y) else {
         return surrogate();
     };
     if t <= -e_min * e_min + 1e-9 {

@@ -12,17 +12,21 @@
 //!   `placed`), (frame 7 applied to `carried.local_centres`) against the torso (exact
 //!   distance to the elliptic cylinder's boundary in the xy-plane, minus the radius), the table
 //!   (`z - r - h_table`, with the plan's `table_height`), every object of `movement.scene`
-//!   ([`robot_model::Ellipsoid::exact_clearance`]) and the idle arm's spheres at `idle_posture`
-//!   with `idle_carried` (sphere against sphere).
+//!   (the exact distance to the declared cylinder, box or ellipsoid,
+//!   [`robot_model::PreparedSolid::exact_clearance`]: issue 11) and the idle arm's spheres at
+//!   `idle_posture` with `idle_carried` (sphere against sphere).
 //!
-//! Exemptions (`movement.exempt`): a `grasped` object is not an obstacle of any sphere in the
-//! final part of the movement where the fingers close on it (normalised time of the last segment
-//! above [`GRASP_TAU`]) and is checked before; a `carried` object is never an obstacle; a
-//! `released` object (held by the other hand, just let go of by the moving one) is exempt for
-//! the spheres of the moving arm while the first segment's normalised time is below
-//! `1 - GRASP_TAU`, and so is a `grasped` object held by the other hand where the grasp closes;
-//! a `support` object is not an obstacle of the carried object's spheres (the arm's spheres are
-//! checked against it).
+//! Exemptions (`movement.exempt`), as narrow as the contact: a `carried` object is never an
+//! obstacle (it moves with the hand); a `support` object is not an obstacle of the carried
+//! object's spheres (the arm's spheres are checked against it); an object the idle hand has
+//! just `placed` is not an obstacle of that hand. The object a movement grasps (`grasped`: in
+//! the scene, or in the idle hand for a hand-over) or releases (`released`, in the idle hand) is
+//! measured as its declared solid (a held one from `idle_carried.cylinder`) against every
+//! sphere of the moving arm at every sample, and may be overlapped only as the contact
+//! schedule allows ([`ContactCheck`], [`crate::problems::ContactSchedule`]): nothing at all
+//! but the finger spheres, nothing before the schedule closes onto the contact, at most the
+//! depth at the contact posture (the end of a grasp, the start of a release), where each finger
+//! sphere's centre must be on or outside the surface.
 //!
 //! Collisions between samples of the planner's grid are reported as they are found: the planner
 //! constrains only its samples (aros-facts.md, "Sampled time lets collisions through").
@@ -34,7 +38,8 @@
 use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
 use robot_model::distance::point_ellipsoid;
-use robot_model::{Arm, Robot, Torso, N_JOINTS};
+use crate::problems::{ContactSchedule, FIRST_FINGER_SPHERE};
+use robot_model::{held_cylinder, Arm, PreparedSolid, Robot, Torso, N_JOINTS};
 use serde::Serialize;
 use std::fmt;
 
@@ -48,7 +53,8 @@ pub const POSITION_TOLERANCE: f64 = 1.0;
 pub const ORIENTATION_TOLERANCE_DEG: f64 = 2.0;
 /// A clearance below `-PENETRATION_TOLERANCE` (mm) is a collision.
 pub const PENETRATION_TOLERANCE: f64 = 1e-6;
-/// A grasped object is exempt where the last segment's normalised time exceeds this.
+/// The 3D view's display rule (not `check`'s): it leaves out a grasped object where the last
+/// segment's normalised time exceeds this.
 pub const GRASP_TAU: f64 = 0.8;
 /// Largest difference allowed between a recorded sample time and the segments' (s).
 pub const SAMPLE_TIME_TOLERANCE: f64 = 1e-9;
@@ -124,13 +130,13 @@ pub fn rest_spheres(
 }
 
 /// The deepest penetration beyond [`PENETRATION_TOLERANCE`] of `spheres` into the torso, the
-/// table top at `table`, the `objects` (exact sphere-ellipsoid clearance) and the `others`
+/// table top at `table`, the `objects` (exact clearance from the declared solid) and the `others`
 /// (sphere against sphere); `None` when they are free of collision.
 pub fn deepest_penetration(
     torso: &Torso,
     table: f64,
     spheres: &[NamedSphere],
-    objects: &[(String, robot_model::Ellipsoid)],
+    objects: &[(String, robot_model::Solid)],
     others: &[NamedSphere],
 ) -> Option<Penetration> {
     let mut worst: Option<Penetration> = None;
@@ -245,6 +251,26 @@ pub struct MovementCheck {
     pub orientation_error_deg: Option<f64>,
     /// The smallest distance of a joint of either arm inside its limits (rad, negative beyond).
     pub joint_margin: f64,
+    /// The grasp or release of the movement, if any.
+    pub contact: Option<ContactCheck>,
+}
+
+/// The contact of a grasp or a release (issue 11): the only place where spheres may overlap an
+/// object, by no more than [`crate::problems::ContactSchedule::allowed_overlap`] (finger
+/// spheres only, the most at the contact itself, where each sphere's centre must be on or
+/// outside the object's surface).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ContactCheck {
+    /// The object grasped or released.
+    pub object: String,
+    /// `grasp` (contact at the end of the last segment) or `release` (at the start of the
+    /// first).
+    pub kind: &'static str,
+    /// The spheres that overlap the object at the contact, with the depth (mm).
+    pub touching: Vec<(String, f64)>,
+    /// The smallest margin over the movement of any sphere against the object beyond what the
+    /// schedule allows it (mm: clearance plus the allowed overlap; negative fails).
+    pub min_margin: Option<MinClearance>,
 }
 
 /// What [`check_plan`] found.
@@ -323,7 +349,13 @@ pub fn check_plan(plan: &Plan, robot: &Robot) -> Result<CheckReport, MalformedPl
         .violations
         .extend(check_sequence(plan, &movs, robot)?);
     for (k, mov) in movs.iter().enumerate() {
-        let (res, v) = check_movement(mov, robot, plan.table_height, n);
+        let (res, v) = check_movement(
+            mov,
+            robot,
+            plan.table_height,
+            n,
+            &plan.settings.target_clearance,
+        );
         report.movements.push(res);
         report.violations.extend(v);
         report.violations.extend(check_samples(
@@ -645,13 +677,13 @@ fn check_sequence(
         }
         // The scene: the plan's scene less what is held, placed objects where they were left.
         #[allow(clippy::type_complexity)]
-        let mut expected: Vec<(String, [f64; 3], [f64; 3], [f64; 3])> = Vec::new();
+        let mut expected: Vec<(String, [f64; 3], (&str, [f64; 3]), [f64; 3])> = Vec::new();
         for o in &plan.scene {
             if holds.get(&o.name).is_some_and(|h| !h.is_empty()) {
                 continue;
             }
             let centre = placed.get(&o.name).copied().unwrap_or(o.centre);
-            expected.push((o.name.clone(), centre, o.semi_axes, o.euler));
+            expected.push((o.name.clone(), centre, (&o.shape, o.half_extents), o.euler));
         }
         for (name, centre, semi, euler) in &expected {
             match m.scene.iter().find(|o| &o.name == name) {
@@ -673,11 +705,13 @@ fn check_sequence(
                     if !(off <= tol) {
                         fault(ix, format!("{f}.scene: `{name}` is {off:.3} mm from where the plan puts it (tolerance {tol} mm)"), off);
                     }
-                    if (0..3).any(|i| {
-                        !((o.semi_axes[i] - semi[i]).abs() <= 1e-9
-                            && (o.euler[i] - euler[i]).abs() <= 1e-12)
-                    }) {
-                        fault(ix, format!("{f}.scene: `{name}` has other semi-axes or angles than in the plan's scene"), 0.0);
+                    if o.shape != semi.0
+                        || (0..3).any(|i| {
+                            !((o.half_extents[i] - semi.1[i]).abs() <= 1e-9
+                                && (o.euler[i] - euler[i]).abs() <= 1e-12)
+                        })
+                    {
+                        fault(ix, format!("{f}.scene: `{name}` has another shape, other half-extents or other angles than in the plan's scene"), 0.0);
                     }
                 }
             }
@@ -831,11 +865,34 @@ fn arm_spheres(
     out
 }
 
+/// The object a movement grasps or releases: name, solid during the movement, release.
+fn contact_object(mov: &Mov, robot: &Robot, idle_arm: Arm) -> Option<(String, PreparedSolid, bool)> {
+    for (name, e, reason) in &mov.scene {
+        if reason.as_deref() == Some("grasped") {
+            return Some((name.clone(), e.prepared(), false));
+        }
+    }
+    let c = mov.idle_carried.as_ref()?;
+    let release = match mov.idle_carried_reason.as_deref() {
+        Some("grasped") => false,
+        Some("released") => true,
+        _ => return None,
+    };
+    let palm = robot.arm(idle_arm).forward(&mov.idle).frames[7];
+    let (centre, axis, radius, half) = c.cylinder;
+    Some((
+        c.name.clone(),
+        held_cylinder(&palm, centre, axis, radius, half),
+        release,
+    ))
+}
+
 fn check_movement(
     mov: &Mov,
     robot: &Robot,
     table: f64,
     n: usize,
+    target_clearance: &[(f64, f64)],
 ) -> (MovementCheck, Vec<Violation>) {
     let model = robot.arm(mov.arm);
     let idle_arm = match mov.arm {
@@ -879,11 +936,56 @@ fn check_movement(
             }
         }
     }
+    // The grasp or release: the object's own solid replaces its spheres in the idle hand; the
+    // contact posture fixes how deep each finger sphere may end (or start) in it.
+    let contact = contact_object(mov, robot, idle_arm);
+    let last = mov.segs.len() - 1;
+    let contact_seg = match &contact {
+        Some((_, _, true)) => 0,
+        _ => last,
+    };
+    let mut contact_check = None;
+    let mut contact_depth = Vec::new();
+    let mut schedule = None;
+    if let Some((oname, solid, release)) = &contact {
+        let seg = &mov.segs[contact_seg];
+        let tau = if *release { 0.0 } else { 1.0 };
+        let t = seg.t_start - mov.segs[0].t_start + tau * seg.td;
+        let mut touching = Vec::new();
+        for (k, (name, p, r, _)) in arm_spheres(model, &seg.posture(tau), None)
+            .into_iter()
+            .enumerate()
+        {
+            let c = solid.exact_clearance(p, r);
+            contact_depth.push(c);
+            if c < -PENETRATION_TOLERANCE {
+                touching.push((name.clone(), -c));
+                // The contact tolerance: a finger sphere's centre on or outside the surface;
+                // nothing else touches.
+                let finger = (FIRST_FINGER_SPHERE..robot_model::N_SPHERES).contains(&k);
+                let limit = if finger { r } else { 0.0 };
+                if -c > limit + PENETRATION_TOLERANCE {
+                    let what = if finger {
+                        format!("contact: sphere `{name}`'s centre {:.3} mm inside `{oname}`", -c - r)
+                    } else {
+                        format!("contact: sphere `{name}` (not a finger) into `{oname}`")
+                    };
+                    rec.record(t, ViolationKind::Collision, what, -c - limit);
+                }
+            }
+        }
+        schedule = Some(ContactSchedule::new(target_clearance, *release));
+        contact_check = Some(ContactCheck {
+            object: oname.clone(),
+            kind: if *release { "release" } else { "grasp" },
+            touching,
+            min_margin: None,
+        });
+    }
     let t0 = mov.segs[0].t_start;
     let mut best: Option<MinClearance> = None;
     let mut samples = 0;
     let (mut pos_err, mut ori_err): (Option<f64>, Option<f64>) = (None, None);
-    let last = mov.segs.len() - 1;
     for (s, seg) in mov.segs.iter().enumerate() {
         for i in 0..=n {
             if s > 0 && i == 0 {
@@ -894,14 +996,37 @@ fn check_movement(
             let t = seg.t_start - t0 + tau * seg.td;
             let q = seg.posture(tau);
             check_joints(&mut rec, model, mov.arm.key(), &q, t, &mut margin);
-            let grasp_exempt = s == last && tau > GRASP_TAU;
-            // The mirror image for an object the moving hand lets go of (in the other hand).
-            let release_exempt = s == 0 && tau < 1.0 - GRASP_TAU;
-            let idle_object_exempt = match mov.idle_carried_reason.as_deref() {
-                Some("grasped") => grasp_exempt,
-                Some("released") => release_exempt,
-                _ => false,
-            };
+            // The idle hand's object that this movement grasps or releases is measured as
+            // its solid below.
+            let idle_object_exempt = contact.is_some()
+                && mov.idle_carried.as_ref().map(|c| &c.name) == contact.as_ref().map(|c| &c.0);
+            let spheres = arm_spheres(model, &q, mov.carried.as_ref());
+            if let (Some((oname, solid, _)), Some(sch), Some(cc)) =
+                (&contact, &schedule, contact_check.as_mut())
+            {
+                for (k, (name, p, r, _)) in spheres.iter().enumerate() {
+                    let c = solid.exact_clearance(*p, *r);
+                    let allowed = match contact_depth.get(k) {
+                        Some(&d) if s == contact_seg => sch.allowed_overlap(tau, k, d),
+                        _ => 0.0,
+                    };
+                    let margin = c + allowed;
+                    if cc.min_margin.as_ref().is_none_or(|b| margin < b.clearance) {
+                        cc.min_margin = Some(MinClearance {
+                            clearance: margin,
+                            time: t,
+                            sphere: name.clone(),
+                            obstacle: oname.clone(),
+                        });
+                    }
+                    if margin < -PENETRATION_TOLERANCE {
+                        let what = format!(
+                            "sphere `{name}` into `{oname}` beyond the contact schedule"
+                        );
+                        rec.record(t, ViolationKind::Collision, what, -margin);
+                    }
+                }
+            }
             let mut pair = |sphere: &str, obstacle: &str, c: f64| {
                 if best.as_ref().is_none_or(|b| c < b.clearance) {
                     best = Some(MinClearance {
@@ -919,12 +1044,13 @@ fn check_movement(
             for (sphere, obstacle, c) in &idle_pairs {
                 pair(sphere, obstacle, *c);
             }
-            for (name, p, r, is_carried) in arm_spheres(model, &q, mov.carried.as_ref()) {
+            for (name, p, r, is_carried) in spheres {
                 pair(&name, "torso", torso_clearance(&robot.torso, p, r));
                 pair(&name, "table", p[2] - r - table);
                 for (oname, e, reason) in &scene {
                     let exempt = match *reason {
-                        Some("grasped") => grasp_exempt,
+                        // Measured against its contact schedule above.
+                        Some("grasped") => true,
                         Some("support") => is_carried,
                         _ => false,
                     };
@@ -982,6 +1108,7 @@ fn check_movement(
         position_error: pos_err,
         orientation_error_deg: ori_err,
         joint_margin: margin,
+        contact: contact_check,
     };
     (result, rec.violations)
 }

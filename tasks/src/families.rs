@@ -10,7 +10,7 @@ use crate::kin::ArmKin;
 use autodiff::Scalar;
 use nlp_core::Block;
 use robot_model::frame::{add, dot, scale, sub};
-use robot_model::{table_row, PreparedEllipsoid, Torso, Vec3};
+use robot_model::{table_row, PreparedSolid, Torso, Vec3};
 use std::sync::Arc;
 
 /// The sample of a block: its first index (the time step) in a Pb, 0 in a Pa.
@@ -43,8 +43,8 @@ pub struct TableRows {
 pub struct ObstacleRows {
     /// The arm.
     pub kin: Arc<ArmKin>,
-    /// The obstacles.
-    pub obstacles: Vec<PreparedEllipsoid>,
+    /// The obstacles, as declared: each row is the exact distance (issue 11).
+    pub obstacles: Vec<PreparedSolid>,
     /// For each obstacle, the spheres that are exempt (a carried object's spheres against the
     /// object it is being placed on); their rows are written as a constant -1.
     pub exempt: Vec<Vec<bool>>,
@@ -53,6 +53,9 @@ pub struct ObstacleRows {
     /// With screening: only these `(object, sphere)` pairs, one row each, in this order;
     /// `None`: every pair, rows `(l, k)`.
     pub pairs: Option<Vec<(usize, usize)>>,
+    /// The relaxation's rows ([`robot_model::PreparedSolid::relaxed_row`]) instead of the
+    /// exact distances.
+    pub relaxed: bool,
 }
 
 /// The other arm, at rest: rows `(k, k')`, sphere `k` of this arm against sphere `k'` of the
@@ -121,7 +124,13 @@ impl SphereRows for ObstacleRows {
         if self.exempt[l][k] {
             S::cst(-1.0)
         } else {
-            self.obstacles[l].row(&p[k], self.kin.radii()[k], self.clearance)
+            let o = &self.obstacles[l];
+            let r = self.kin.radii()[k];
+            if self.relaxed {
+                o.relaxed_row(&p[k], r, self.clearance)
+            } else {
+                o.row(&p[k], r, self.clearance) * (1.0 / OBSTACLE_ROW_SCALE)
+            }
         }
     }
 }
@@ -219,15 +228,29 @@ impl Block for CollisionRows {
     }
 }
 
-/// Eq. (14): the spheres keep a clearance `eps(t_i)` from the object being grasped (an
-/// ellipsoid), at the samples where the clearance schedule applies.
+/// Eq. (14) with the contact (issue 11): sphere `k` keeps the clearance `eps_k(tau_i)` from
+/// the object being grasped or released (its declared solid, exact distance), at every sample
+/// that carries a row ([`crate::problems::ContactSchedule::clearance`]).
 pub struct TargetRows {
     /// The arm.
     pub kin: Arc<ArmKin>,
-    /// The object being grasped.
-    pub target: PreparedEllipsoid,
-    /// The clearance per sample `i` (index by the block's time step).
-    pub clearance: Vec<f64>,
+    /// The object being grasped or released.
+    pub target: PreparedSolid,
+    /// The clearance per sample `i` (indexed by the block's time step) and sphere `k` (mm).
+    pub clearance: Vec<Vec<f64>>,
+    /// The relaxation's rows instead of the exact distances.
+    pub relaxed: bool,
+}
+
+impl TargetRows {
+    #[inline]
+    fn row<S: Scalar>(&self, p: &Vec3<S>, radius: f64, clearance: f64) -> S {
+        if self.relaxed {
+            self.target.relaxed_row(p, radius, clearance)
+        } else {
+            self.target.row(p, radius, clearance) * (1.0 / OBSTACLE_ROW_SCALE)
+        }
+    }
 }
 
 impl Block for TargetRows {
@@ -235,8 +258,8 @@ impl Block for TargetRows {
         let i = step(index);
         let q = self.kin.posture(i, x);
         let p = self.kin.spheres(&q);
-        for ((o, c), r) in out.iter_mut().zip(&p).zip(self.kin.radii()) {
-            *o = self.target.row(c, r, self.clearance[i]);
+        for (k, ((o, c), r)) in out.iter_mut().zip(&p).zip(self.kin.radii()).enumerate() {
+            *o = self.row(c, r, self.clearance[i][k]);
         }
     }
 
@@ -245,7 +268,7 @@ impl Block for TargetRows {
         let p = self.kin.spheres(&self.kin.posture(i, x));
         let radii = self.kin.radii();
         for &k in wanted {
-            out[k] = self.target.row(&p[k], radii[k], self.clearance[i]);
+            out[k] = self.row(&p[k], radii[k], self.clearance[i][k]);
         }
     }
 }
@@ -351,3 +374,7 @@ impl Block for TrajectoryJoints {
         }
     }
 }
+
+/// Obstacle and target rows are distances (mm) divided by this, so that their values and
+/// gradients are of the order of the other rows' (issue 11).
+pub const OBSTACLE_ROW_SCALE: f64 = 100.0;

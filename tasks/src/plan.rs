@@ -98,16 +98,20 @@ pub struct SettingsOut {
     pub sample_margin: f64,
 }
 
-/// A scene object: an ellipsoid.
+/// A scene object: a solid as declared (issue 11), which the planner's rows and `check`
+/// measure exact distances to.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectOut {
     /// Name.
     pub name: String,
+    /// `cylinder` (along its local z), `box` or `ellipsoid`.
+    pub shape: String,
     /// Centre in W (mm).
     pub centre: [f64; 3],
-    /// Semi-axes (mm).
-    pub semi_axes: [f64; 3],
+    /// Half-extents along its local axes (mm): a cylinder's `[radius, radius, height / 2]`,
+    /// a box's half-sizes, an ellipsoid's semi-axes.
+    pub half_extents: [f64; 3],
     /// Euler angles (phi, psi, gamma) (rad).
     pub euler: [f64; 3],
 }
@@ -124,6 +128,23 @@ pub struct CarriedOut {
     pub local_centres: Vec<[f64; 3]>,
     /// Sphere radius (mm).
     pub radius: f64,
+    /// The object itself, the cylinder the spheres model, in frame 7 (issue 11): what `check`
+    /// measures a grasp or a release against.
+    pub cylinder: HeldCylinderOut,
+}
+
+/// A held cylinder in the hand frame 7.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HeldCylinderOut {
+    /// Its centre in frame 7 (mm).
+    pub centre: [f64; 3],
+    /// Its axis in frame 7 (unit).
+    pub axis: [f64; 3],
+    /// Its radius (mm).
+    pub radius: f64,
+    /// Half its height (mm).
+    pub half_height: f64,
 }
 
 /// A target pose of a final posture problem.

@@ -19,7 +19,7 @@ use crate::plan::Plan;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use robot_model::{Arm, Ellipsoid, Robot};
+use robot_model::{Arm, Robot, Solid, SolidKind};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
@@ -310,15 +310,84 @@ fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The outline of a solid's orthogonal projection on the plane of axes `a`, `b`: the exact
+/// ellipse of an ellipsoid, the convex hull of a box's corners or of a cylinder's two rims.
+fn projected_outline(s: &Solid, a: usize, b: usize) -> Vec<(f64, f64)> {
+    let r = s.rotation();
+    let world = |q: [f64; 3]| -> (f64, f64) {
+        let w = |i: usize| s.centre[i] + r[i][0] * q[0] + r[i][1] * q[1] + r[i][2] * q[2];
+        (w(a), w(b))
+    };
+    let points: Vec<(f64, f64)> = match s.kind {
+        SolidKind::Ellipsoid { semi_axes } => {
+            return projected_ellipse(s.centre, &r, semi_axes, a, b)
+        }
+        SolidKind::Box { half } => (0..8)
+            .map(|c| {
+                world(std::array::from_fn(|i| {
+                    if c >> i & 1 == 1 {
+                        half[i]
+                    } else {
+                        -half[i]
+                    }
+                }))
+            })
+            .collect(),
+        SolidKind::Cylinder {
+            radius,
+            half_height,
+        } => (0..64)
+            .flat_map(|i| {
+                let t = i as f64 * std::f64::consts::TAU / 64.0;
+                let (c, sn) = (radius * t.cos(), radius * t.sin());
+                [world([c, sn, half_height]), world([c, sn, -half_height])]
+            })
+            .collect(),
+    };
+    convex_hull(points)
+}
+
+/// The convex hull of points (Andrew's monotone chain), closed.
+fn convex_hull(mut p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    p.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    if let Some(&first) = hull.first() {
+        hull.push(first);
+    }
+    hull
+}
+
 /// The outline of an ellipsoid's orthogonal projection on the plane of axes `a`, `b`.
-fn projected_ellipse(e: &Ellipsoid, a: usize, b: usize) -> Vec<(f64, f64)> {
-    let r = e.rotation();
+fn projected_ellipse(
+    centre: [f64; 3],
+    r: &[[f64; 3]; 3],
+    semi_axes: [f64; 3],
+    a: usize,
+    b: usize,
+) -> Vec<(f64, f64)> {
     let m = |i: usize, k: usize| {
         (0..3)
-            .map(|j| r[i][j] * e.semi_axes[j].powi(2) * r[k][j])
+            .map(|j| r[i][j] * semi_axes[j].powi(2) * r[k][j])
             .sum()
-    };
-    let (maa, mab, mbb): (f64, f64, f64) = (m(a, a), m(a, b), m(b, b));
+    };    let (maa, mab, mbb): (f64, f64, f64) = (m(a, a), m(a, b), m(b, b));
     let l00 = maa.sqrt();
     let l10 = if l00 > 0.0 { mab / l00 } else { 0.0 };
     let l11 = (mbb - l10 * l10).max(0.0).sqrt();
@@ -326,7 +395,7 @@ fn projected_ellipse(e: &Ellipsoid, a: usize, b: usize) -> Vec<(f64, f64)> {
         .map(|i| {
             let t = i as f64 * std::f64::consts::TAU / 64.0;
             let (c, s) = (t.cos(), t.sin());
-            (e.centre[a] + l00 * c, e.centre[b] + l10 * c + l11 * s)
+            (centre[a] + l00 * c, centre[b] + l10 * c + l11 * s)
         })
         .collect()
 }
@@ -406,7 +475,7 @@ fn scene(root: &Area, title: &str, mov: &Mov, robot: &Robot, table: f64) -> Res 
         let objects: Vec<(String, Vec<(f64, f64)>)> = mov
             .scene
             .iter()
-            .map(|(n, e, _)| (n.clone(), projected_ellipse(e, 0, b)))
+            .map(|(n, e, _)| (n.clone(), projected_outline(e, 0, b)))
             .collect();
         for (_, o) in &objects {
             xs.extend(o.iter().map(|p| p.0));
@@ -436,11 +505,13 @@ fn scene(root: &Area, title: &str, mov: &Mov, robot: &Robot, table: f64) -> Res 
             )?;
             let grey = RGBColor(150, 150, 150);
             if b == 1 {
-                let e = Ellipsoid::upright(
+                let pts = projected_ellipse(
                     [torso.centre[0], torso.centre[1], 0.0],
+                    &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
                     [torso.semi_axes[0], torso.semi_axes[1], 1.0],
+                    0,
+                    1,
                 );
-                let pts = projected_ellipse(&e, 0, 1);
                 chart.draw_series([Polygon::new(pts.clone(), grey.mix(0.3).filled())])?;
                 chart.draw_series([PathElement::new(pts, grey)])?;
             } else {

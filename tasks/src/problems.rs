@@ -11,7 +11,7 @@ use crate::families::{
 use crate::kin::{ArmKin, Layout};
 use crate::trajectory::{bounce, direct, samples, Timing};
 use nlp_core::{Class, IndexSet, Model, Sel};
-use robot_model::{ArmModel, CarriedObject, Ellipsoid, Robot, N_JOINTS};
+use robot_model::{ArmModel, CarriedObject, Robot, Solid, N_JOINTS};
 use std::sync::Arc;
 
 /// Settings of the planner shared by every problem.
@@ -29,9 +29,10 @@ pub struct PlannerSettings {
     pub delta_or: f64,
     /// Clearance of the obstacle rows (mm; HUMP's 5, aros-facts.md).
     pub obstacle_clearance: f64,
-    /// The clearance schedule eps(t) of eq. (14): `(tau_end, clearance)` pieces in increasing
-    /// `tau_end`; samples after the last piece have no row (at tau = 1 the fingers touch the
-    /// object, so the row cannot hold there: aros-facts.md, readings).
+    /// The approach clearance schedule eps(t) of eq. (14): `(tau_end, clearance)` pieces in
+    /// increasing `tau_end < 1`; after the last piece the clearance closes continuously onto the
+    /// contact at tau = 1 ([`TargetClearance`]; as printed the row is infeasible at tau = 1,
+    /// where the fingers touch the object: aros-facts.md, readings).
     pub target_clearance: Vec<(f64, f64)>,
     /// Solutions keep this far inside the arm's joint limits (rad; HUMP keeps 1 degree).
     pub limit_margin: f64,
@@ -280,11 +281,11 @@ impl PlannerSettings {
         }
         let mut last = 0.0;
         for (k, &(t, c)) in self.target_clearance.iter().enumerate() {
-            if !(t > last && t <= 1.0) {
+            if !(t > last && t < 1.0) {
                 return Err(bad(
                     &format!("target_clearance[{k}][0]"),
                     num(t),
-                    format!("a tau_end above the previous piece's ({last}) and at most 1"),
+                    format!("a tau_end above the previous piece's ({last}) and below 1 (the contact is at 1)"),
                 ));
             }
             if !(0.0..=CLEARANCE_MAX).contains(&c) {
@@ -300,24 +301,70 @@ impl PlannerSettings {
     }
 }
 
-/// The clearance rows of eq. (14) between the moving arm and one object: the object being
-/// grasped (rows while the hand approaches it) or the object just released (rows once the hand
-/// has left it).
+/// The clearance rows of eq. (14) between the moving arm and the object it grasps (rows
+/// while the hand approaches and closes on it) or releases (while it opens and leaves), with
+/// the contact written into the schedule (issue 11).
+///
+/// With `u = tau` for a grasp and `u = 1 - tau` for a release (so that the contact is at
+/// `u = 1`), the settings' pieces give the approach clearance `eps_a(u)` up to their last end
+/// `u_0`; sphere `k`, whose clearance from the object at the contact posture is `c_k` (the
+/// final posture of a grasp, the start of a release), keeps at every sample
+///
+/// `eps_k(u) = eps_a(u) w(u) + min(c_k, 0) (1 - w(u))`,
+///
+/// with `w = 1` up to `u_0` and `w(u) = ((1 - u) / (1 - u_0))^3` after. The schedule is
+/// continuous, equals the approach clearance until `u_0` and the contact at `u = 1`, and
+/// approaches the contact to third order, faster than the movement itself, whose bounce term
+/// leaves the contact posture quadratically (the joints' velocity vanishes at the ends): the
+/// hand opens on the way and closes onto the surface at the end. A sphere away from the object at the contact (`c_k >= 0`) is
+/// never inside it; a finger sphere in contact overlaps it by at most `-c_k`, and by less the
+/// farther from the contact. Only finger spheres may be in contact: for the others
+/// `min(c_k, 0)` is replaced by 0, so a palm inside the object makes the problem infeasible.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TargetClearance {
-    /// The object.
-    pub shape: Ellipsoid,
-    /// `(tau_from, tau_to, clearance mm)`: contiguous pieces; no row outside them.
-    pub pieces: Vec<(f64, f64, f64)>,
+    /// The object, as declared, where it is during the movement.
+    pub shape: Solid,
+    /// The clearance it keeps over time.
+    pub schedule: ContactSchedule,
 }
 
+/// The schedule of [`TargetClearance`], apart from the object: what the planner's rows and
+/// `check` apply.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactSchedule {
+    /// The approach schedule `(u_from, u_to, clearance mm)`: contiguous pieces from `u = 0`.
+    pub pieces: Vec<(f64, f64, f64)>,
+    /// The contact is at the start (a release) rather than at the end (a grasp).
+    pub release: bool,
+}
+
+/// The first sphere of the fingers in an arm's sphere list (spheres 7 to 15 of
+/// aros-facts.md's list, 0-based 6 to 14): the spheres that may touch a grasped object.
+pub const FIRST_FINGER_SPHERE: usize = 6;
+
 impl TargetClearance {
-    /// For a grasp: the settings' schedule from tau = 0 (eq. 14, as the paper applies it while
-    /// the hand approaches).
-    pub fn grasp(shape: Ellipsoid, settings: &PlannerSettings) -> Self {
+    /// For a grasp: the settings' schedule from tau = 0, then the closing onto the object.
+    pub fn grasp(shape: Solid, settings: &PlannerSettings) -> Self {
+        Self {
+            shape,
+            schedule: ContactSchedule::new(&settings.target_clearance, false),
+        }
+    }
+
+    /// For a release: the grasp schedule mirrored in time (the hand opens, then leaves).
+    pub fn release(shape: Solid, settings: &PlannerSettings) -> Self {
+        Self {
+            shape,
+            schedule: ContactSchedule::new(&settings.target_clearance, true),
+        }
+    }
+}
+
+impl ContactSchedule {
+    /// From the settings' `(tau_end, clearance)` pieces (`target_clearance`).
+    pub fn new(target_clearance: &[(f64, f64)], release: bool) -> Self {
         let mut from = 0.0;
-        let pieces = settings
-            .target_clearance
+        let pieces = target_clearance
             .iter()
             .map(|&(to, c)| {
                 let p = (from, to, c);
@@ -325,31 +372,52 @@ impl TargetClearance {
                 p
             })
             .collect();
-        Self { shape, pieces }
+        Self { pieces, release }
     }
 
-    /// For a release: the grasp schedule mirrored in time (no row while the fingers open, the
-    /// clearance once they have left).
-    pub fn release(shape: Ellipsoid, settings: &PlannerSettings) -> Self {
-        let g = Self::grasp(shape, settings);
-        let pieces = g
-            .pieces
-            .iter()
-            .rev()
-            .map(|&(a, b, c)| (1.0 - b, 1.0 - a, c))
-            .collect();
-        Self {
-            shape: g.shape,
-            pieces,
+    /// `u` of `tau`: the time towards the contact.
+    fn u(&self, tau: f64) -> f64 {
+        if self.release {
+            1.0 - tau
+        } else {
+            tau
         }
     }
 
-    /// The clearance at `tau`, if a row applies there.
-    pub fn at(&self, tau: f64) -> Option<f64> {
-        self.pieces
+    /// The approach clearance and the ramp weight `(eps_a(u), w(u))` at `tau`.
+    pub fn approach(&self, tau: f64) -> (f64, f64) {
+        let u = self.u(tau);
+        let Some(&(_, u0, last)) = self.pieces.last() else {
+            // No schedule: nothing but the contact.
+            return (0.0, 0.0);
+        };
+        if let Some(&(_, _, c)) = self
+            .pieces
             .iter()
-            .find(|(a, b, _)| tau >= *a - 1e-12 && tau <= *b + 1e-12)
-            .map(|&(_, _, c)| c)
+            .find(|(a, b, _)| u >= *a - 1e-12 && u <= *b + 1e-12)
+        {
+            return (c, 1.0);
+        }
+        let s = ((1.0 - u) / (1.0 - u0)).clamp(0.0, 1.0);
+        (last, s * s * s)
+    }
+
+    /// The clearance `eps_k(tau)` (mm) of sphere `k` whose clearance at the contact posture is
+    /// `contact` (mm).
+    pub fn clearance(&self, tau: f64, k: usize, contact: f64) -> f64 {
+        let (eps, w) = self.approach(tau);
+        let touch = if (FIRST_FINGER_SPHERE..robot_model::N_SPHERES).contains(&k) {
+            contact.min(0.0)
+        } else {
+            0.0
+        };
+        eps * w + touch * (1.0 - w)
+    }
+
+    /// The overlap with the object (mm, `>= 0`) that the schedule allows sphere `k` at `tau`:
+    /// what `check` accepts.
+    pub fn allowed_overlap(&self, tau: f64, k: usize, contact: f64) -> f64 {
+        (-self.clearance(tau, k, contact)).max(0.0)
     }
 }
 
@@ -358,8 +426,8 @@ impl TargetClearance {
 pub struct Obstacle {
     /// The scene object's name (row labels use it).
     pub name: String,
-    /// Its ellipsoid.
-    pub shape: Ellipsoid,
+    /// Its solid, as declared.
+    pub shape: Solid,
     /// The carried object's spheres are exempt against it (the support an object is placed on).
     pub exempt_carried: bool,
 }
@@ -388,6 +456,26 @@ pub struct ArmSetting {
     pub other: OtherArm,
     /// Cost terms with their weights.
     pub costs: Vec<CostUse>,
+    /// Rows of the obstacles and the target as the smooth relaxation
+    /// ([`ArmSetting::inscribed`]) rather than exact distances to the declared solids.
+    pub relaxed: bool,
+}
+
+impl ArmSetting {
+    /// The smooth relaxation of the setting (issue 11): the obstacle and target rows of the
+    /// ellipsoids inscribed in the declared solids ([`robot_model::PreparedSolid::relaxed_row`],
+    /// the model before issue 11). Its rows are smooth everywhere and weaker than the declared
+    /// solids'; the planner solves it first and then the true problem from its
+    /// answer, which is already feasible and optimal when no row of a declared rim, edge or
+    /// corner binds (then in 0 iterations). Solvers started at the home posture get lost in
+    /// the kinks of the exact distances (P1a: 19.95 rad^2 with Ipopt, no answer with the SQP,
+    /// against 1.6646 through the relaxation).
+    pub fn inscribed(&self) -> Self {
+        Self {
+            relaxed: true,
+            ..self.clone()
+        }
+    }
 }
 
 /// The target of a final posture problem.
@@ -465,6 +553,7 @@ fn add_collisions(
             exempt,
             clearance: settings.obstacle_clearance,
             pairs: obstacle_pairs,
+            relaxed: setting.relaxed,
         };
         (block, rows)
     });
@@ -681,7 +770,7 @@ fn bounce_kin(
 /// The obstacle and other-arm pairs of a bounce problem whose gap is below `distance` (mm) at
 /// some sample `i = 1..=n_t` of the movement with bounce variables `x` (the problem's start,
 /// `kin.vars_of(theta0)`, is the direct movement). The gap to an obstacle is a lower bound:
-/// the distance between the centres less the largest semi-axis, the sphere's radius and the
+/// the distance between the centres less the solid's bounding radius, the sphere's radius and the
 /// clearance; the gap to another sphere is the distance less both radii and the margin.
 /// Exempt pairs are left out (their rows are constants).
 pub fn screen_pairs(
@@ -706,7 +795,7 @@ pub fn screen_pairs(
         let q = kin.posture(i, x);
         let p = kin.spheres(&q);
         for (l, o) in setting.obstacles.iter().enumerate() {
-            let reach = o.shape.semi_axes.iter().fold(0.0f64, |a, &b| a.max(b));
+            let reach = o.shape.kind.bounding_radius();
             for (k, c) in p.iter().enumerate() {
                 if o.exempt_carried && k >= n15 {
                     continue;
@@ -816,17 +905,42 @@ pub fn bounce_posture_with(
         pairs,
     )?;
     if let Some(tc) = target {
-        let clearance: Vec<f64> = taus.iter().map(|&t| tc.at(t).unwrap_or(0.0)).collect();
-        let steps: Vec<usize> = (1..=n_t).filter(|&i| tc.at(taus[i]).is_some()).collect();
-        if let (Some(&first), Some(&last)) = (steps.first(), steps.last()) {
+        // The contact posture's clearances: the final posture of a grasp, the start of a
+        // release (sample n_t or 0: the same for every value of the bounce variables).
+        let contact_step = if tc.schedule.release { 0 } else { n_t };
+        let target = tc.shape.prepared();
+        let radii = kin.radii();
+        let contact: Vec<f64> = kin
+            .spheres(&kin.posture(contact_step, &start))
+            .iter()
+            .zip(&radii)
+            .map(|(p, r)| target.exact_clearance(*p, *r))
+            .collect();
+        let clearance: Vec<Vec<f64>> = taus
+            .iter()
+            .map(|&t| {
+                (0..radii.len())
+                    .map(|k| tc.schedule.clearance(t, k, contact[k]) + settings.sample_margin)
+                    .collect()
+            })
+            .collect();
+        // Every sample but the contact itself, where the rows are constants; with the sample
+        // margin, as the other rows that hold at the samples only.
+        let (first, last) = if tc.schedule.release {
+            (1, n_t)
+        } else {
+            (1, n_t - 1)
+        };
+        if first <= last {
             let spheres = sphere_set(&kin);
             m.constraints(
                 "target_clearance",
                 IndexSet::range("i", first..=last).times_named("k", &names(&spheres)),
                 TargetRows {
                     kin: kin.clone(),
-                    target: tc.shape.prepared(),
+                    target,
                     clearance,
+                    relaxed: setting.relaxed,
                 },
             )
             .block_dims(1)

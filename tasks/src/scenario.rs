@@ -6,7 +6,7 @@ use crate::costs::CostUse;
 use crate::families::PoseMode;
 use crate::problems::PlannerSettings;
 use crate::trajectory::Timing;
-use robot_model::{Arm, Ellipsoid, Robot};
+use robot_model::{Arm, Robot, Solid, SolidKind};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -70,17 +70,26 @@ fn arm_slot(arm: Arm) -> usize {
 pub struct SceneObject {
     /// Its name.
     pub name: String,
-    /// Its collision shape.
-    pub shape: Ellipsoid,
-    /// Diameter and height when it is a cylinder (it can then be grasped).
-    pub cylinder: Option<(f64, f64)>,
+    /// Its shape as declared: the planner's rows and `check` measure the exact distance to
+    /// it (issue 11).
+    pub shape: Solid,
 }
 
 impl SceneObject {
     /// The object's axis (its local z) in W.
     pub fn axis(&self) -> [f64; 3] {
-        let r = self.shape.rotation();
-        [r[0][2], r[1][2], r[2][2]]
+        self.shape.axis()
+    }
+
+    /// Diameter and height when it is a cylinder (it can then be grasped).
+    pub fn cylinder(&self) -> Option<(f64, f64)> {
+        match self.shape.kind {
+            SolidKind::Cylinder {
+                radius,
+                half_height,
+            } => Some((2.0 * radius, 2.0 * half_height)),
+            _ => None,
+        }
     }
 }
 
@@ -428,7 +437,7 @@ impl Scenario {
         }
         // Both start postures, given or home, free of collision with the torso, the table, every
         // object and the other arm (issue 12, item 2).
-        let obstacles: Vec<(String, Ellipsoid)> = objects
+        let obstacles: Vec<(String, Solid)> = objects
             .iter()
             .map(|o| (o.name.clone(), o.shape.clone()))
             .collect();

@@ -3,7 +3,7 @@
 //! their hands, so that the scene changes along the sequence.
 
 use crate::plan::{
-    CarriedOut, EvaluationsOut, FamilyOut, IncompleteOut, MovementOut, ObjectOut, Plan, ProblemOut,
+    CarriedOut, EvaluationsOut, HeldCylinderOut, FamilyOut, IncompleteOut, MovementOut, ObjectOut, Plan, ProblemOut,
     SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut, WorkingSetOut, SCHEMA,
 };
 use crate::problems::{
@@ -88,8 +88,9 @@ impl Progress for Quiet {}
 fn object_out(o: &SceneObject) -> ObjectOut {
     ObjectOut {
         name: o.name.clone(),
+        shape: o.shape.kind.name().to_string(),
         centre: o.shape.centre,
-        semi_axes: o.shape.semi_axes,
+        half_extents: o.shape.kind.half_extents(),
         euler: o.shape.euler,
     }
 }
@@ -100,6 +101,12 @@ fn carried_out(name: &str, h: &Hold) -> CarriedOut {
         arm: h.arm.key().to_string(),
         local_centres: h.spheres.local_centres(),
         radius: h.spheres.radius,
+        cylinder: HeldCylinderOut {
+            centre: h.spheres.centre,
+            axis: h.spheres.axis,
+            radius: h.spheres.radius,
+            half_height: h.spheres.half_height,
+        },
     }
 }
 
@@ -171,62 +178,49 @@ fn terms_out(rep: &nlp_core::PointReport) -> Vec<crate::plan::TermOut> {
 
 impl Planner<'_> {
     /// Solves one problem; an unsolved problem is an error naming the worst family.
+    ///
+    /// With `relaxed` (the same problem with the rows of the obstacles' inscribed ellipsoids,
+    /// [`ArmSetting::inscribed`]), the search (multi-start, working sets) runs on the relaxation
+    /// and the problem itself is then solved from its answer; the row describes the problem
+    /// itself, its time both phases. Should the relaxation or the second phase fail, the
+    /// problem is searched on its own.
     fn solve(
         &mut self,
         name: &str,
         kind: &str,
         p: &Problem,
+        relaxed: Option<&Problem>,
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         self.progress.start(name, p.n(), p.m());
         self.progress.problem(kind, p);
         let mut working_set = None;
         let mut search = None;
-        let settings = &self.sc.settings;
-        let r = if kind == "bounce" && settings.bounce_starts > 1 && !settings.working_set {
-            let opts = backends::MultiStartOptions {
-                starts: settings.bounce_starts,
-                spread: settings.start_spread,
-                threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
-                // 0 bounds the objective below only when every term is non-negative
-                // (built-ins, provably non-negative expressions: crate::costs).
-                lower_bound: crate::costs::all_nonnegative(&self.sc.costs_bounce).then_some(0.0),
-                ..backends::MultiStartOptions::default()
-            };
-            backends::solve_multistart(self.solver, p, &Start::of(p), &opts).map(|ms| {
-                search = Some(SearchOut {
-                    starts: ms.starts.len(),
-                    chosen: ms.chosen,
-                    at_lower_bound: ms.at_lower_bound,
-                    objectives: ms
-                        .starts
-                        .iter()
-                        .map(|s| s.verified.then_some(s.objective))
-                        .collect(),
-                });
-                ms.result
-            })
-        } else if settings.working_set {
-            backends::solve_working_set(
-                self.solver,
-                p,
-                &Start::of(p),
-                &mut backends::NoObserver,
-                &backends::WorkingSetOptions::default(),
-            )
-            .map(|w| {
-                let rows = w.working_set.len();
-                working_set = Some(WorkingSetOut {
-                    rounds: w.rounds.len(),
-                    rows,
-                });
-                w.result
-            })
-        } else {
-            let mut obs = self
-                .progress
-                .observer(name, self.solver.name())
-                .unwrap_or_else(|| Box::new(backends::NoObserver));
-            self.solver.solve(p, &Start::of(p), obs.as_mut())
+        let mut r = None;
+        if let Some(q) = relaxed {
+            if let Ok(r1) = self.search(kind, q, &mut search, &mut working_set) {
+                if r1.status.is_success() {
+                    let r2 = self.solver.solve(
+                        p,
+                        &Start::point(r1.x.clone()),
+                        &mut backends::NoObserver,
+                    );
+                    if let Ok(mut r2) = r2 {
+                        if r2.status.is_success() {
+                            r2.time_total += r1.time_total;
+                            r2.iterations = match (r1.iterations, r2.iterations) {
+                                (Some(a), Some(b)) => Some(a + b),
+                                (a, b) => a.or(b),
+                            };
+                            r2.time_in_evaluations += r1.time_in_evaluations;
+                            r = Some(Ok(r2));
+                        }
+                    }
+                }
+            }
+        }
+        let r = match r {
+            Some(r) => r,
+            None => self.search(kind, p, &mut search, &mut working_set),
         };
         let r = r.map_err(|e| PlanError::Solver {
             problem: name.to_string(),
@@ -312,6 +306,74 @@ impl Planner<'_> {
         Ok((r.x, row))
     }
 
+    /// One problem from its start: multi-start for bounce problems, working sets where the
+    /// settings ask for them, else one solve.
+    fn search(
+        &mut self,
+        kind: &str,
+        p: &Problem,
+        search: &mut Option<SearchOut>,
+        working_set: &mut Option<WorkingSetOut>,
+    ) -> Result<backends::SolveResult, backends::SolverError> {
+        let settings = &self.sc.settings;
+        if kind == "bounce" && settings.bounce_starts > 1 && !settings.working_set {
+            let opts = backends::MultiStartOptions {
+                starts: settings.bounce_starts,
+                spread: settings.start_spread,
+                threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+                // 0 bounds the objective below only when every term is non-negative
+                // (built-ins, provably non-negative expressions: crate::costs).
+                lower_bound: crate::costs::all_nonnegative(&self.sc.costs_bounce).then_some(0.0),
+                ..backends::MultiStartOptions::default()
+            };
+            backends::solve_multistart(self.solver, p, &Start::of(p), &opts).map(|ms| {
+                *search = Some(SearchOut {
+                    starts: ms.starts.len(),
+                    chosen: ms.chosen,
+                    at_lower_bound: ms.at_lower_bound,
+                    objectives: ms
+                        .starts
+                        .iter()
+                        .map(|s| s.verified.then_some(s.objective))
+                        .collect(),
+                });
+                ms.result
+            })
+        } else if settings.working_set {
+            backends::solve_working_set(
+                self.solver,
+                p,
+                &Start::of(p),
+                &mut backends::NoObserver,
+                &backends::WorkingSetOptions::default(),
+            )
+            .map(|w| {
+                let rows = w.working_set.len();
+                *working_set = Some(WorkingSetOut {
+                    rounds: w.rounds.len(),
+                    rows,
+                });
+                w.result
+            })
+        } else {
+            self.solver
+                .solve(p, &Start::of(p), &mut backends::NoObserver)
+        }
+    }
+
+    /// Builds and solves a final posture problem, through its relaxation.
+    fn solve_final(
+        &mut self,
+        name: &str,
+        setting: &ArmSetting,
+        target: &PoseTarget,
+    ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
+        let (robot, settings) = (&self.sc.robot, &self.sc.settings);
+        let p = final_posture(name, robot, setting, target, settings)?.compile()?;
+        let q = final_posture(name, robot, &setting.inscribed(), target, settings)?.compile()?;
+        self.solve(name, "final", &p, Some(&q))
+    }
+
     /// Builds and solves a bounce problem; with `settings.screening`, with only the pairs near
     /// contact along the direct movement first, then with those near each solution added,
     /// until the solution satisfies every row of the full problem. The row returned describes
@@ -329,7 +391,17 @@ impl Planner<'_> {
         let full =
             bounce_posture(name, robot, setting, thetaf, free_hand, target, settings)?.compile()?;
         if !settings.screening {
-            return self.solve(name, "bounce", &full);
+            let relaxed = bounce_posture(
+                name,
+                robot,
+                &setting.inscribed(),
+                thetaf,
+                free_hand,
+                target,
+                settings,
+            )?
+            .compile()?;
+            return self.solve(name, "bounce", &full, Some(&relaxed));
         }
         let start = full.start().to_vec();
         let mut pairs = screen_pairs(
@@ -355,7 +427,7 @@ impl Planner<'_> {
             )?
             .compile()?;
             self.screened = true;
-            let solved = self.solve(name, "bounce", &p);
+            let solved = self.solve(name, "bounce", &p, None);
             self.screened = false;
             let (x, row) = solved?;
             // The row of the whole problem replaces those of the screened solves.
@@ -460,6 +532,7 @@ impl Planner<'_> {
             obstacles,
             other: OtherArm { spheres, radii },
             costs: costs.to_vec(),
+            relaxed: false,
         }
     }
 
@@ -471,7 +544,7 @@ impl Planner<'_> {
         hand: [f64; 4],
     ) -> Result<PoseTarget, PlanError> {
         let axis = obj.axis();
-        let (d, _) = obj.cylinder.ok_or_else(|| PlanError::NotGraspable {
+        let (d, _) = obj.cylinder().ok_or_else(|| PlanError::NotGraspable {
             object: obj.name.clone(),
         })?;
         let theta9 = self.sc.robot.hand.grip_theta_from_diameter(d)?;
@@ -520,7 +593,7 @@ fn carried_spheres(
     centre: [f64; 3],
     frame7: &Frame<f64>,
 ) -> Result<CarriedObject, PlanError> {
-    let (d, h) = obj.cylinder.ok_or_else(|| PlanError::NotGraspable {
+    let (d, h) = obj.cylinder().ok_or_else(|| PlanError::NotGraspable {
         object: obj.name.clone(),
     })?;
     let rel = [
@@ -825,13 +898,12 @@ impl Planner<'_> {
                 let obj = world.objects[oi].object.clone();
                 let theta9 = robot
                     .hand
-                    .grip_theta_from_diameter(obj.cylinder.map_or(0.0, |c| c.0))?;
+                    .grip_theta_from_diameter(obj.cylinder().map_or(0.0, |c| c.0))?;
                 let target =
                     self.pose_target(&obj, obj.shape.centre, *grip, [0.0, theta9, theta9, theta9])?;
                 let setting = self.setting(world, arm, &[oi], &sc.costs_final);
                 let name_a = format!("P{index}a");
-                let pa = final_posture(&name_a, robot, &setting, &target, settings)?.compile()?;
-                let (xa, row) = self.solve(&name_a, "final", &pa)?;
+                let (xa, row) = self.solve_final(&name_a, &setting, &target)?;
                 problems.push(row);
                 let mut thetaf = with_arm(&xa, &theta0);
                 thetaf[7..].copy_from_slice(&target.hand);
@@ -863,8 +935,7 @@ impl Planner<'_> {
                 let target = self.pose_target(&obj, *to, hold.grip, hand)?;
                 let setting = self.setting(world, arm, &[oi], &sc.costs_final);
                 let name_a = format!("P{index}a");
-                let pa = final_posture(&name_a, robot, &setting, &target, settings)?.compile()?;
-                let (xa, row) = self.solve(&name_a, "final", &pa)?;
+                let (xa, row) = self.solve_final(&name_a, &setting, &target)?;
                 problems.push(row);
                 let thetaf = with_arm(&xa, &theta0);
                 let setting_b = ArmSetting {
@@ -897,8 +968,7 @@ impl Planner<'_> {
                 let setting = self.setting(world, arm, &[oi], &sc.costs_final);
                 // Pa_1: behind the insertion point.
                 let n1 = format!("P{index}a_1");
-                let pa1 = final_posture(&n1, robot, &setting, &target1, settings)?.compile()?;
-                let (x1, row) = self.solve(&n1, "final", &pa1)?;
+                let (x1, row) = self.solve_final(&n1, &setting, &target1)?;
                 problems.push(row);
                 let theta1 = with_arm(&x1, &theta0);
                 // Pa_2: at the insertion point, from Pa_1; the carried spheres exempt against the
@@ -914,8 +984,7 @@ impl Planner<'_> {
                     exempt.push((s.clone(), "support".into()));
                 }
                 let n2 = format!("P{index}a_2");
-                let pa2 = final_posture(&n2, robot, &setting2, &target2, settings)?.compile()?;
-                let (x2, row) = self.solve(&n2, "final", &pa2)?;
+                let (x2, row) = self.solve_final(&n2, &setting2, &target2)?;
                 problems.push(row);
                 let theta2 = with_arm(&x2, &theta0);
                 // Pb of the first sub-movement.

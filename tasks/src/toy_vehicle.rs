@@ -1,41 +1,41 @@
 //! The toy-vehicle scene of aros-facts.md (HUMP's 2016 V-REP layout converted to W, objects
 //! standing on the table top) and the paper's movement 1 in the layout known to be feasible.
 //!
-//! Objects are ellipsoids inscribed in their boxes and cylinders: a column of diameter 90 and
-//! height 340 is the ellipsoid of semi-axes (45, 45, 170). This is a choice of this project (the
-//! paper says only that obstacles are ellipsoids).
+//! Objects are the cylinders and boxes they are (issue 11): the planner's rows measure the exact
+//! distance to them ([`robot_model::Solid`]).
 
 use crate::problems::{ArmSetting, Obstacle, OtherArm, PoseTarget};
 use crate::PlanError;
-use robot_model::{Arm, Ellipsoid, Robot};
+use robot_model::{Arm, Robot, Solid};
 
-/// Column semi-axes (mm): diameter 90, height 340 (aros-facts.md, scene table).
+/// Column half-extents (mm): diameter 90, height 340 (aros-facts.md, scene table).
 pub const COLUMN: [f64; 3] = [45.0, 45.0, 170.0];
 
-/// The scene's objects: name, centre in W (mm), semi-axes (mm). Centres from aros-facts.md;
-/// heights put each object on the table top at `table_height`.
-pub fn objects(table_height: f64) -> Vec<(&'static str, Ellipsoid)> {
+/// The scene's objects: name and solid. Centres and sizes from aros-facts.md; heights put each
+/// object on the table top at `table_height`.
+pub fn objects(table_height: f64) -> Vec<(&'static str, Solid)> {
     let t = table_height;
-    let on_table = |x: f64, y: f64, s: [f64; 3]| Ellipsoid::upright([x, y, t + s[2]], s);
+    let cylinder = |x: f64, y: f64, r: f64, h: f64| Solid::cylinder([x, y, t + h], r, h);
+    let cuboid = |x: f64, y: f64, s: [f64; 3]| Solid::cuboid([x, y, t + s[2]], s);
     vec![
-        ("blue_column", on_table(430.0, -620.0, COLUMN)),
-        ("green_column", on_table(880.0, 405.0, COLUMN)),
-        ("red_column", on_table(855.0, -595.0, COLUMN)),
-        ("magenta_column", on_table(725.0, 750.0, COLUMN)),
+        ("blue_column", cylinder(430.0, -620.0, 45.0, 170.0)),
+        ("green_column", cylinder(880.0, 405.0, 45.0, 170.0)),
+        ("red_column", cylinder(855.0, -595.0, 45.0, 170.0)),
+        ("magenta_column", cylinder(725.0, 750.0, 45.0, 170.0)),
         // nuts 100 x 87 x 40, wheels diameter 140 lying flat (40 thick), the base a 500 x 500
         // x 30 plate.
-        ("nut1", on_table(650.0, -505.0, [50.0, 43.5, 20.0])),
-        ("nut2", on_table(775.0, 220.0, [50.0, 43.5, 20.0])),
-        ("wheel1", on_table(505.0, 545.0, [70.0, 70.0, 20.0])),
-        ("wheel2", on_table(905.0, -55.0, [70.0, 70.0, 20.0])),
-        ("base", on_table(550.0, 25.0, [250.0, 250.0, 15.0])),
+        ("nut1", cuboid(650.0, -505.0, [50.0, 43.5, 20.0])),
+        ("nut2", cuboid(775.0, 220.0, [50.0, 43.5, 20.0])),
+        ("wheel1", cylinder(505.0, 545.0, 70.0, 20.0)),
+        ("wheel2", cylinder(905.0, -55.0, 70.0, 20.0)),
+        ("base", cuboid(550.0, 25.0, [250.0, 250.0, 15.0])),
     ]
 }
 
 /// Movement 1: the left hand reaches for and grasps the magenta column from the side (x7 down
 /// its axis, the hand 60 mm below its centre: aros-facts.md, "a layout known to be feasible"),
 /// the right arm at home. Returns the arm's setting, the target pose and the column.
-pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Ellipsoid), PlanError> {
+pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Solid), PlanError> {
     let left = robot.arm(Arm::Left).clone();
     let right = robot.arm(Arm::Right);
     let mut column = None;
@@ -73,6 +73,7 @@ pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Ellipsoid), P
             radii: right.sphere_radii().to_vec(),
         },
         costs: vec!["joint_displacement".into()],
+        relaxed: false,
     };
     Ok((setting, target, column))
 }

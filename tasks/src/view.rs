@@ -17,12 +17,10 @@
 //! bundled by esbuild with `scripts/vendor-three.sh`; MIT licence in
 //! `tasks/assets/three.LICENSE`), all inlined.
 //!
-//! Object shapes: `plan.json` records each object as the ellipsoid the planner uses
-//! (`scene[].semi_axes`, inscribed in the declared cylinder or box). The declared shapes are in
-//! the scenario file only: with the scenario ([`Shapes::from_scenario_file`]; `bimanual plan`
-//! passes it, `bimanual view --scenario`), objects are drawn as their cylinders and boxes
-//! (their sizes are twice the ellipsoid's semi-axes, as in the scenario loader); without it, as
-//! the plan's ellipsoids, and the page says so.
+//! Object shapes: `plan.json` records each object as declared (`scene[].shape`,
+//! `half_extents`: issue 11), and objects are drawn as such. With the scenario
+//! ([`Shapes::from_scenario_file`]; `bimanual plan` passes it, `bimanual view --scenario`) the
+//! declared shapes are also checked against the plan's.
 
 use crate::check::{parse_plan, torso_clearance, Carried, MalformedPlan, Mov, GRASP_TAU};
 use crate::kin::SPHERE_NAMES;
@@ -590,12 +588,8 @@ fn clearance(
                 continue;
             }
             let pe = e.prepared();
-            let sp = point_ellipsoid(pe.semi_axes, pe.local(&p));
-            let r = pe.rotation;
-            let b = std::array::from_fn(|i| {
-                pe.centre[i] + (0..3).map(|j| r[i][j] * sp.point[j]).sum::<f64>()
-            });
-            consider(&ball, name, sp.signed_distance - ball.r, b);
+            let b = pe.closest_point(p);
+            consider(&ball, name, pe.exact_clearance(p, ball.r), b);
         }
         for other in &idle {
             if other.carried && idle_object_exempt {
@@ -649,8 +643,12 @@ pub fn view_data(
             index.insert(o.name.clone(), objects.len());
             objects.push(ObjectView {
                 name: o.name.clone(),
-                shape: ShapeKind::Ellipsoid,
-                semi_axes: o.semi_axes,
+                shape: match o.shape.as_str() {
+                    "cylinder" => ShapeKind::Cylinder,
+                    "box" => ShapeKind::Box,
+                    _ => ShapeKind::Ellipsoid,
+                },
+                semi_axes: o.half_extents,
                 colour: colour_of(&o.name, objects.len()),
                 spheres: 0,
                 sphere_radius: 0.0,

@@ -3,7 +3,7 @@
 
 use crate::plan::{CarriedOut, MovementOut, Plan, SegmentOut};
 use crate::trajectory::{bounce, direct, joint_at};
-use robot_model::{Arm, Ellipsoid, N_JOINTS};
+use robot_model::{Arm, Solid, SolidKind, N_JOINTS};
 
 /// A plan that cannot be checked: the field at fault and what is wrong with it, e.g.
 /// `movements[2].segments[0].thetaf has 9 values, expected 11`.
@@ -136,6 +136,8 @@ pub(crate) struct Carried {
     pub name: String,
     pub local: Vec<[f64; 3]>,
     pub radius: f64,
+    /// The cylinder in frame 7: centre, unit axis, radius, half-height.
+    pub cylinder: ([f64; 3], [f64; 3], f64, f64),
 }
 
 fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, MalformedPlan> {
@@ -156,10 +158,23 @@ fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, Malforme
     for (i, p) in c.local_centres.iter().enumerate() {
         local.push(finite3(&format!("{f}.local_centres[{i}]"), *p)?);
     }
+    let g = format!("{f}.cylinder");
+    let centre = finite3(&format!("{g}.centre"), c.cylinder.centre)?;
+    let axis = finite3(&format!("{g}.axis"), c.cylinder.axis)?;
+    let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    if !((len - 1.0).abs() <= 1e-9) {
+        return Err(bad(format!("{g}.axis"), format!("has length {len}, expected 1")));
+    }
+    for (field, v) in [("radius", c.cylinder.radius), ("half_height", c.cylinder.half_height)] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(bad(format!("{g}.{field}"), format!("is {v}, expected a positive length")));
+        }
+    }
     Ok(Carried {
         name: c.object.clone(),
         local,
         radius,
+        cylinder: (centre, axis, c.cylinder.radius, c.cylinder.half_height),
     })
 }
 
@@ -186,7 +201,7 @@ pub(crate) struct Mov {
     pub idle_carried_reason: Option<String>,
     /// Scene objects with their exemption (`grasped`, `support`) if any; `carried` ones are
     /// left out.
-    pub scene: Vec<(String, Ellipsoid, Option<String>)>,
+    pub scene: Vec<(String, Solid, Option<String>)>,
 }
 
 impl Mov {
@@ -230,10 +245,19 @@ impl Mov {
         for (o, obj) in m.scene.iter().enumerate() {
             let g = format!("{f}.scene[{o}]");
             let centre = finite3(&format!("{g}.centre"), obj.centre)?;
-            let semi = finite3(&format!("{g}.semi_axes"), obj.semi_axes)?;
-            if semi.iter().any(|&s| s <= 0.0) {
-                return Err(bad(format!("{g}.semi_axes"), "has a value <= 0"));
+            let half = finite3(&format!("{g}.half_extents"), obj.half_extents)?;
+            if half.iter().any(|&s| s <= 0.0) {
+                return Err(bad(format!("{g}.half_extents"), "has a value <= 0"));
             }
+            let kind = SolidKind::from_name(&obj.shape, half).ok_or_else(|| {
+                bad(
+                    format!("{g}.shape"),
+                    format!(
+                        "is `{}`: expected `cylinder` (with equal first two half-extents), `box` or `ellipsoid`",
+                        obj.shape
+                    ),
+                )
+            })?;
             let euler = finite3(&format!("{g}.euler"), obj.euler)?;
             let reason = m
                 .exempt
@@ -243,9 +267,9 @@ impl Mov {
             if reason.as_deref() == Some("carried") {
                 continue;
             }
-            let shape = Ellipsoid {
+            let shape = Solid {
+                kind,
                 centre,
-                semi_axes: semi,
                 euler,
             };
             scene.push((obj.name.clone(), shape, reason));

@@ -3,7 +3,7 @@
 
 use super::{Grip, MovementKind, MovementSpec, SceneObject};
 use crate::problems::PlannerSettings;
-use robot_model::{Arm, Ellipsoid, Robot};
+use robot_model::{Arm, Robot, Solid, SolidKind};
 use serde::Deserialize;
 
 /// The file as written.
@@ -210,18 +210,23 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, (String, 
         Some(x) => Err(err(f, format!("must be positive (mm), not {x}"))),
         None => Err(err(f, "is missing".into())),
     };
-    let (semi, cylinder) = match o.shape.as_str() {
+    let kind = match o.shape.as_str() {
         "cylinder" => {
             let d = positive("diameter", o.diameter)?;
             let h = positive("height", o.height)?;
-            ([d / 2.0, d / 2.0, h / 2.0], Some((d, h)))
+            SolidKind::Cylinder {
+                radius: d / 2.0,
+                half_height: h / 2.0,
+            }
         }
         "box" => {
             let s = o.size.ok_or_else(|| err("size", "is missing".into()))?;
             for (k, v) in s.into_iter().enumerate() {
                 positive(&format!("size[{k}]"), Some(v))?;
             }
-            ([s[0] / 2.0, s[1] / 2.0, s[2] / 2.0], None)
+            SolidKind::Box {
+                half: [s[0] / 2.0, s[1] / 2.0, s[2] / 2.0],
+            }
         }
         "ellipsoid" => {
             let s = o
@@ -230,7 +235,7 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, (String, 
             for (k, v) in s.into_iter().enumerate() {
                 positive(&format!("semi_axes[{k}]"), Some(v))?;
             }
-            (s, None)
+            SolidKind::Ellipsoid { semi_axes: s }
         }
         other => {
             return Err(err(
@@ -239,6 +244,7 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, (String, 
             ))
         }
     };
+    let semi = kind.half_extents();
     let centre = match o.centre.as_slice() {
         // On the table top: the centre is half the height above it.
         [x, y] => [*x, *y, table + semi[2]],
@@ -262,12 +268,11 @@ pub(super) fn object(o: &RawObject, table: f64) -> Result<SceneObject, (String, 
     in_workspace(centre, table).map_err(|m| err("centre", m))?;
     Ok(SceneObject {
         name: o.name.clone(),
-        shape: Ellipsoid {
+        shape: Solid {
+            kind,
             centre,
-            semi_axes: semi,
             euler: o.orientation_deg.map(f64::to_radians),
         },
-        cylinder,
     })
 }
 
@@ -294,7 +299,7 @@ pub(super) fn movement(
             .ok_or_else(|| err("object", "missing".into()))?;
         match objects.iter().find(|o| o.name == name) {
             None => Err(err("object", format!("unknown object `{name}`"))),
-            Some(o) if o.cylinder.is_none() => Err(err(
+            Some(o) if o.cylinder().is_none() => Err(err(
                 "object",
                 format!("`{name}` is not a cylinder: the grip needs a diameter"),
             )),
@@ -336,7 +341,7 @@ pub(super) fn movement(
             let d = objects
                 .iter()
                 .find(|o| o.name == name)
-                .and_then(|o| o.cylinder)
+                .and_then(|o| o.cylinder())
                 .map_or(0.0, |c| c.0);
             if let Err(e) = robot.hand.grip_theta_from_diameter(d) {
                 let why = match e {
