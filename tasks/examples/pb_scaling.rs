@@ -6,7 +6,7 @@
 //! `cargo run --release -p tasks --example pb_scaling -- SCENARIO [--screening] [--working-set] [--n-t 10,20,50]
 //! [--obstacles 0,8,16,32] [--reps 3]`: prints a markdown table with medians over the reps.
 
-use robot_model::Ellipsoid;
+use robot_model::Solid;
 use tasks::scenario::{Scenario, SceneObject};
 use tasks::sequence::{plan, Quiet};
 use tasks::solver_setup::build_solver;
@@ -60,7 +60,7 @@ fn main() -> anyhow::Result<()> {
             let (ix, iy) = (e % 4, e / 4);
             sc.objects.push(SceneObject {
                 name: format!("extra{e}"),
-                shape: Ellipsoid::upright(
+                shape: Solid::ellipsoid(
                     [
                         1300.0 + 100.0 * ix as f64,
                         -800.0 + 200.0 * iy as f64,
@@ -68,7 +68,6 @@ fn main() -> anyhow::Result<()> {
                     ],
                     [30.0; 3],
                 ),
-                cylinder: None,
             });
         }
         let (mut t, mut te, mut its, mut m, mut starts) = (Vec::new(), Vec::new(), 0, 0, 1);

@@ -90,8 +90,8 @@ impl Progress for Checker<'_> {
     fn start(&mut self, problem: &str, n: usize, m: usize) {
         self.inner.start(problem, n, m);
     }
-    fn problem(&mut self, kind: &str, p: &Problem) {
-        self.inner.problem(kind, p);
+    fn problem(&mut self, kind: &str, p: &Problem, relaxed: Option<&Problem>) {
+        self.inner.problem(kind, p, relaxed);
         let c = ProblemCheck {
             problem: p.name().to_string(),
             kind: kind.to_string(),

@@ -15,7 +15,7 @@ use crate::regress::Tolerances;
 use crate::scenario::Scenario;
 use crate::sequence::{plan_with, PlanOptions, Progress};
 use crate::solver_setup::build_solver;
-use backends::{Solver, Start};
+use backends::Solver;
 use nlp_core::Problem;
 use serde::{Deserialize, Serialize};
 
@@ -251,26 +251,27 @@ impl Runner<'_, '_> {
         solver: &dyn Solver,
         kind: &str,
         p: &Problem,
+        relaxed: Option<&Problem>,
     ) -> Result<backends::SolveResult, String> {
         if !solver.available().is_available() {
             return Err(solver.available().to_string());
         }
-        if kind == "bounce" && self.opts.starts > 1 {
-            let o = backends::MultiStartOptions {
-                starts: self.opts.starts,
-                spread: self.spread,
-                threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
-                ..backends::MultiStartOptions::default()
-            };
-            backends::solve_multistart(solver, p, &Start::of(p), &o)
-                .map(|m| m.result)
-                .map_err(|e| e.to_string())
-        } else {
-            let mut live = LiveLine::new(format!("{} {}", p.name(), solver.name()));
-            solver
-                .solve(p, &Start::of(p), &mut live)
-                .map_err(|e| e.to_string())
-        }
+        // Through the relaxation, as the planner solves (issue 11).
+        crate::sequence::solve_through_relaxation(p, relaxed, |q, start| {
+            if kind == "bounce" && self.opts.starts > 1 {
+                let o = backends::MultiStartOptions {
+                    starts: self.opts.starts,
+                    spread: self.spread,
+                    threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+                    ..backends::MultiStartOptions::default()
+                };
+                backends::solve_multistart(solver, q, start, &o).map(|m| m.result)
+            } else {
+                let mut live = LiveLine::new(format!("{} {}", q.name(), solver.name()));
+                solver.solve(q, start, &mut live)
+            }
+        })
+        .map_err(|e| e.to_string())
     }
 }
 
@@ -287,8 +288,8 @@ impl Progress for Runner<'_, '_> {
     fn done(&mut self, row: &crate::plan::ProblemOut) {
         self.inner.done(row);
     }
-    fn problem(&mut self, kind: &str, p: &Problem) {
-        self.inner.problem(kind, p);
+    fn problem(&mut self, kind: &str, p: &Problem, relaxed: Option<&Problem>) {
+        self.inner.problem(kind, p, relaxed);
         if !self.sequence.iter().any(|n| n == p.name()) {
             self.sequence.push(p.name().to_string());
         }
@@ -297,7 +298,7 @@ impl Progress for Runner<'_, '_> {
         }
         let first = self.rows.len();
         for (name, s) in &self.solvers {
-            let outcome = self.solve_one(s.as_ref(), kind, p);
+            let outcome = self.solve_one(s.as_ref(), kind, p, relaxed);
             let row = match outcome {
                 Ok(r) => Row {
                     problem: p.name().to_string(),
@@ -568,8 +569,8 @@ impl Progress for OwnRunner<'_, '_> {
     fn unsolved(&mut self, u: &crate::plan::UnsolvedOut) {
         self.inner.unsolved(u);
     }
-    fn problem(&mut self, kind: &str, p: &Problem) {
-        self.inner.problem(kind, p);
+    fn problem(&mut self, kind: &str, p: &Problem, relaxed: Option<&Problem>) {
+        self.inner.problem(kind, p, relaxed);
     }
     fn done(&mut self, r: &crate::plan::ProblemOut) {
         self.inner.done(r);

@@ -67,8 +67,9 @@ pub trait Progress {
     /// A problem is about to be solved.
     fn start(&mut self, _problem: &str, _n: usize, _m: usize) {}
     /// The problem itself, before the planner's solver solves it (for running other solvers on
-    /// the same problem).
-    fn problem(&mut self, _kind: &str, _p: &Problem) {}
+    /// the same problem), with the relaxation the planner solves it through
+    /// ([`solve_through_relaxation`]).
+    fn problem(&mut self, _kind: &str, _p: &Problem, _relaxed: Option<&Problem>) {}
     /// A problem was not solved (called just before [`Progress::done`]): how, and its worst
     /// row at the best point found.
     fn unsolved(&mut self, _u: &UnsolvedOut) {}
@@ -176,6 +177,41 @@ fn terms_out(rep: &nlp_core::PointReport) -> Vec<crate::plan::TermOut> {
         .collect()
 }
 
+/// Solves `p` through its relaxation `relaxed` (issue 11: the rows of the inscribed ellipsoids,
+/// [`ArmSetting::inscribed`]): `search(problem, start)` (one start, several, working sets) runs
+/// on the relaxation from its own start, then on `p` itself from the relaxation's answer; the
+/// result is `p`'s, its time, evaluations and iterations both phases'. Without a relaxation,
+/// or should it or the second phase not succeed, `search` runs on `p` from its own start.
+pub fn solve_through_relaxation<F>(
+    p: &Problem,
+    relaxed: Option<&Problem>,
+    mut search: F,
+) -> Result<backends::SolveResult, backends::SolverError>
+where
+    F: FnMut(&Problem, &Start) -> Result<backends::SolveResult, backends::SolverError>,
+{
+    if let Some(q) = relaxed {
+        if let Ok(r1) = search(q, &Start::of(q)) {
+            if r1.status.is_success() {
+                let r2 = search(p, &Start::point(r1.x.clone()));
+                if let Ok(mut r2) = r2 {
+                    if r2.status.is_success() {
+                        r2.time_total += r1.time_total;
+                        r2.time_in_evaluations += r1.time_in_evaluations;
+                        r2.evals = r2.evals.plus(&r1.evals);
+                        r2.iterations = match (r1.iterations, r2.iterations) {
+                            (Some(a), Some(b)) => Some(a + b),
+                            (a, b) => a.or(b),
+                        };
+                        return Ok(r2);
+                    }
+                }
+            }
+        }
+    }
+    search(p, &Start::of(p))
+}
+
 impl Planner<'_> {
     /// Solves one problem; an unsolved problem is an error naming the worst family.
     ///
@@ -192,36 +228,12 @@ impl Planner<'_> {
         relaxed: Option<&Problem>,
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         self.progress.start(name, p.n(), p.m());
-        self.progress.problem(kind, p);
+        self.progress.problem(kind, p, relaxed);
         let mut working_set = None;
         let mut search = None;
-        let mut r = None;
-        if let Some(q) = relaxed {
-            if let Ok(r1) = self.search(kind, q, &mut search, &mut working_set) {
-                if r1.status.is_success() {
-                    let r2 = self.solver.solve(
-                        p,
-                        &Start::point(r1.x.clone()),
-                        &mut backends::NoObserver,
-                    );
-                    if let Ok(mut r2) = r2 {
-                        if r2.status.is_success() {
-                            r2.time_total += r1.time_total;
-                            r2.iterations = match (r1.iterations, r2.iterations) {
-                                (Some(a), Some(b)) => Some(a + b),
-                                (a, b) => a.or(b),
-                            };
-                            r2.time_in_evaluations += r1.time_in_evaluations;
-                            r = Some(Ok(r2));
-                        }
-                    }
-                }
-            }
-        }
-        let r = match r {
-            Some(r) => r,
-            None => self.search(kind, p, &mut search, &mut working_set),
-        };
+        let r = solve_through_relaxation(p, relaxed, |q, start| {
+            self.search(kind, q, start, &mut search, &mut working_set)
+        });
         let r = r.map_err(|e| PlanError::Solver {
             problem: name.to_string(),
             message: e.to_string(),
@@ -312,6 +324,7 @@ impl Planner<'_> {
         &mut self,
         kind: &str,
         p: &Problem,
+        start: &Start,
         search: &mut Option<SearchOut>,
         working_set: &mut Option<WorkingSetOut>,
     ) -> Result<backends::SolveResult, backends::SolverError> {
@@ -326,7 +339,7 @@ impl Planner<'_> {
                 lower_bound: crate::costs::all_nonnegative(&self.sc.costs_bounce).then_some(0.0),
                 ..backends::MultiStartOptions::default()
             };
-            backends::solve_multistart(self.solver, p, &Start::of(p), &opts).map(|ms| {
+            backends::solve_multistart(self.solver, p, start, &opts).map(|ms| {
                 *search = Some(SearchOut {
                     starts: ms.starts.len(),
                     chosen: ms.chosen,
@@ -343,7 +356,7 @@ impl Planner<'_> {
             backends::solve_working_set(
                 self.solver,
                 p,
-                &Start::of(p),
+                start,
                 &mut backends::NoObserver,
                 &backends::WorkingSetOptions::default(),
             )
@@ -356,8 +369,11 @@ impl Planner<'_> {
                 w.result
             })
         } else {
-            self.solver
-                .solve(p, &Start::of(p), &mut backends::NoObserver)
+            let mut obs = self
+                .progress
+                .observer(p.name(), self.solver.name())
+                .unwrap_or_else(|| Box::new(backends::NoObserver));
+            self.solver.solve(p, start, obs.as_mut())
         }
     }
 

@@ -57,8 +57,9 @@ fn an_obstacle_across_the_hand_path_is_rejected() {
     let h = left.forward(&<[f64; 11]>::try_from(mid).unwrap()).palm();
     let box_ = ObjectOut {
         name: "box_in_the_way".into(),
+        shape: "box".into(),
         centre: h,
-        semi_axes: [30.0, 30.0, 30.0],
+        half_extents: [30.0, 30.0, 30.0],
         euler: [0.0; 3],
     };
     p.movements[0].scene.push(box_.clone());

@@ -54,11 +54,13 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// The hand-over point of movement 2 moved 700 mm up: P2a is another problem (worse), and the
-/// right hand cannot reach the column there (P3a is not solved).
+/// The hand-over point of movement 2 moved 550 mm to the left and 100 mm back: P2a is another
+/// problem (worse), and the right hand cannot reach the column there (P3a is not solved).
+/// (700 mm up was unreachable for the right hand until the planner solved through the
+/// relaxation of issue 11.)
 fn unreachable_hand_over(t: String) -> String {
     assert!(t.contains("to = [400.0, 150.0, -250.0]"));
-    t.replace("to = [400.0, 150.0, -250.0]", "to = [400.0, 150.0, 450.0]")
+    t.replace("to = [400.0, 150.0, -250.0]", "to = [300.0, 700.0, -250.0]")
 }
 
 #[test]

@@ -91,12 +91,7 @@ fn the_planner_itself_refuses_an_arm_at_rest_in_collision() {
     let mut sc = Scenario::from_str_at(&one_reach("", ""), "one.toml", None).unwrap();
     let mut o = sc.objects[0].clone();
     o.name = "blob".into();
-    o.cylinder = None;
-    o.shape = robot_model::Ellipsoid {
-        centre: home_palm(Arm::Right),
-        semi_axes: [60.0; 3],
-        euler: [0.0; 3],
-    };
+    o.shape = robot_model::Solid::ellipsoid(home_palm(Arm::Right), [60.0; 3]);
     sc.objects.push(o);
     let s = backends::solver_by_name("sqp").unwrap();
     match plan(&sc, s.as_ref(), &mut Quiet).unwrap_err() {
@@ -205,8 +200,9 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
     let mut bad = p.clone();
     bad.movements[0].scene.push(tasks::plan::ObjectOut {
         name: "blob".into(),
+        shape: "ellipsoid".into(),
         centre: home_palm(Arm::Right),
-        semi_axes: [60.0; 3],
+        half_extents: [60.0; 3],
         euler: [0.0; 3],
     });
     let report = tasks::check::check_plan(&bad, &Robot::aros()).unwrap();

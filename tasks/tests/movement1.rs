@@ -3,13 +3,13 @@
 #![allow(clippy::unwrap_used)]
 
 use backends::{solver_by_name, NoObserver, Start, Status};
-use robot_model::{Ellipsoid, Robot};
+use robot_model::{Robot, Solid};
 use tasks::families::PoseMode;
 use tasks::problems::{
     bounce_posture, final_posture, ArmSetting, PlannerSettings, PoseTarget, TargetClearance,
 };
 
-fn setting(robot: &Robot) -> (ArmSetting, PoseTarget, Ellipsoid) {
+fn setting(robot: &Robot) -> (ArmSetting, PoseTarget, Solid) {
     tasks::toy_vehicle::movement1(robot).unwrap()
 }
 
@@ -25,10 +25,18 @@ fn p1a_with_equalities_matches_the_independent_implementation() {
         .unwrap();
     // 7 joints; pose 6 rows, torso 15, table 15, 8 obstacles x 15, other arm 15 x 15.
     assert_eq!((p.n(), p.m()), (7, 6 + 15 + 15 + 120 + 225));
-    let r = solver_by_name("ipopt")
+    // Through the relaxation (the inscribed ellipsoids' rows first), as the planner solves it:
+    // from the home posture straight into the exact rows Ipopt stops at a worse local
+    // optimum (19.95 rad^2) held by wheel1's rim and the torso (issue 11).
+    let relaxed = final_posture("P1a", &robot, &s.inscribed(), &target, &settings)
         .unwrap()
-        .solve(&p, &Start::of(&p), &mut NoObserver)
+        .compile()
         .unwrap();
+    let ipopt = solver_by_name("ipopt").unwrap();
+    let r = tasks::sequence::solve_through_relaxation(&p, Some(&relaxed), |q, start| {
+        ipopt.solve(q, start, &mut NoObserver)
+    })
+    .unwrap();
     assert_eq!(r.status, Status::Optimal, "{}", r.native_status);
     assert!(r.max_violation() < 1e-6);
     // aros-facts.md: "true equalities converge to ... P1a 1.6646 (rad^2) in that layout"
@@ -137,6 +145,17 @@ fn every_family_and_cost_term_has_exact_derivatives() {
         }
         for c in checks {
             assert!(c.passed, "{c:?}");
+        }
+        // The relaxation the planner solves first (issue 11) too.
+        let pr = bounce_posture("P1b", &robot, &sb.inscribed(), &thetaf, true, Some(&tc), &settings)
+            .unwrap()
+            .compile()
+            .unwrap();
+        for c in pr
+            .check_derivatives(&xb, &nlp_core::CheckOptions::default())
+            .unwrap()
+        {
+            assert!(c.passed, "relaxed: {c:?}");
         }
         let families: Vec<&str> = pb.families().iter().map(|f| f.name.as_str()).collect();
         assert_eq!(

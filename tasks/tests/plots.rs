@@ -20,10 +20,11 @@ fn plan() -> Plan {
         v
     };
     let t = robot.table_height;
-    let obj = |name: &str, centre: [f64; 3], semi_axes: [f64; 3], euler: [f64; 3]| ObjectOut {
+    let obj = |name: &str, centre: [f64; 3], half_extents: [f64; 3], euler: [f64; 3]| ObjectOut {
         name: name.into(),
+        shape: "box".into(),
         centre,
-        semi_axes,
+        half_extents,
         euler,
     };
     // The synthetic plan's robot and settings, with this movement.
@@ -62,6 +63,12 @@ fn plan() -> Plan {
                     .map(|i| [-125.0 + 62.5 * i as f64, 0.0, 120.0])
                     .collect(),
                 radius: 45.0,
+                cylinder: tasks::plan::HeldCylinderOut {
+                    centre: [0.0, 0.0, 120.0],
+                    axis: [1.0, 0.0, 0.0],
+                    radius: 45.0,
+                    half_height: 170.0,
+                },
             }),
             idle_carried: None,
             idle_posture: robot.arm(Arm::Right).home().to_vec(),

@@ -48,7 +48,8 @@ fn the_toy_vehicle_scenario_parses() {
     // Objects given by [x, y] stand on the table: a column's centre is 170 mm above it.
     let blue = &sc.objects[0];
     assert_eq!(blue.shape.centre, [430.0, -620.0, -430.0]);
-    assert_eq!(blue.shape.semi_axes, [45.0, 45.0, 170.0]);
+    assert_eq!(blue.shape.kind.half_extents(), [45.0, 45.0, 170.0]);
+    assert_eq!(blue.cylinder(), Some((90.0, 340.0)));
     assert_eq!(sc.settings.n_t, 20);
 }
 

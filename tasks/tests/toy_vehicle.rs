@@ -256,8 +256,9 @@ fn the_plan_passes_its_own_check_and_a_tampered_one_fails() {
     let mid = m.hand_path[m.hand_path.len() / 2];
     m.scene.push(tasks::plan::ObjectOut {
         name: "intruder".into(),
+        shape: "ellipsoid".into(),
         centre: mid,
-        semi_axes: [40.0, 40.0, 40.0],
+        half_extents: [40.0, 40.0, 40.0],
         euler: [0.0; 3],
     });
     let bad_file = dir.join("bad.json");
