@@ -301,3 +301,146 @@ fn a_failing_plan_leaves_existing_output_alone() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The centre of a cylinder of radius 45 and half-height 170 (a column) whose rim a sphere of
+/// centre `p` and radius `r` overlaps by `depth` mm, diagonally beyond the rim, where the
+/// column's inscribed ellipsoid leaves it clear (issue 11).
+fn column_under_the_rim(p: [f64; 3], r: f64, depth: f64) -> [f64; 3] {
+    let e = (r - depth) / 2f64.sqrt();
+    [p[0] - (45.0 + e), p[1], p[2] - (170.0 + e)]
+}
+
+#[test]
+fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
+    use robot_model::{Arm, Robot, Solid};
+    let robot = Robot::aros();
+    let plan = the_plan();
+    // The left arm's final posture of movement 1, its wrist sphere.
+    let thetaf: [f64; 11] =
+        std::array::from_fn(|j| plan.movements[0].segments[0].thetaf[j]);
+    let pose = robot.arm(Arm::Left).forward(&thetaf);
+    let (p, r) = (pose.spheres[3], pose.radii[3]);
+    let c = column_under_the_rim(p, r, 2.0);
+    let column = Solid::cylinder(c, 45.0, 170.0);
+    // The inscribed ellipsoid would accept the sphere with room to spare.
+    assert!(column.inscribed_ellipsoid().exact_clearance(p, r) > 5.0);
+    assert!((column.exact_clearance(p, r) + 2.0).abs() < 1e-9);
+
+    // The planner's row (P1a with the column added) is violated at that posture; the
+    // relaxation's is not: only the exact rows see the rim.
+    let (mut s, target, _) = tasks::toy_vehicle::movement1(&robot).unwrap();
+    s.obstacles.push(tasks::problems::Obstacle {
+        name: "probe".into(),
+        shape: column.clone(),
+        exempt_carried: false,
+    });
+    let settings = tasks::problems::PlannerSettings::default();
+    let row = |setting: &tasks::problems::ArmSetting| {
+        let p = tasks::problems::final_posture("P1a", &robot, setting, &target, &settings)
+            .unwrap()
+            .compile()
+            .unwrap();
+        let mut g = vec![0.0; p.m()];
+        p.constraints(&thetaf[..7], &mut g).unwrap();
+        let i = (0..p.m())
+            .find(|&i| p.row_label(i) == "obstacles[object=probe,k=wrist]")
+            .unwrap();
+        (g[i], p.g_upper()[i])
+    };
+    let (exact, upper) = row(&s);
+    assert!(exact > upper, "exact row {exact} <= {upper}");
+    let (relaxed, upper) = row(&s.inscribed());
+    assert!(relaxed <= upper, "relaxed row {relaxed} > {upper}");
+
+    // check: the same column in the scene fails the plan, naming the sphere and the column
+    // (movement 2 starts at that posture: 2 mm); declared as its inscribed ellipsoid it is
+    // clear there (movement 1's path crosses the probe either way).
+    let with = |shape: &str, half: [f64; 3]| {
+        let mut bad = plan.clone();
+        let o = tasks::plan::ObjectOut {
+            name: "probe".into(),
+            shape: shape.into(),
+            centre: c,
+            half_extents: half,
+            euler: [0.0; 3],
+        };
+        bad.scene.push(o.clone());
+        for m in &mut bad.movements {
+            m.scene.push(o.clone());
+        }
+        tasks::check::check_plan(&bad, &robot).unwrap()
+    };
+    let report = with("cylinder", [45.0, 45.0, 170.0]);
+    assert!(
+        report
+            .violations
+            .iter()
+            .any(|v| v.movement == 2 && v.what == "sphere `left.wrist` into `probe`"
+                && (v.amount - 2.0).abs() < 1e-6),
+        "{report:?}"
+    );
+    let report = with("ellipsoid", [45.0, 45.0, 170.0]);
+    assert!(
+        !report
+            .violations
+            .iter()
+            .any(|v| v.movement == 2 && v.what.contains("probe")),
+        "{report:?}"
+    );
+}
+
+#[test]
+fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
+    let robot = robot_model::Robot::aros();
+    let plan = the_plan();
+    // The shipped plan: the grasp of movement 1 passes, with the fingertips touching.
+    let report = tasks::check::check_plan(plan, &robot).unwrap();
+    assert!(report.passed(), "{report:?}");
+    let contact = report.movements[0].contact.as_ref().unwrap();
+    assert_eq!(contact.kind, "grasp");
+    assert_eq!(contact.object, "magenta_column");
+    assert!(contact.min_margin.as_ref().unwrap().clearance >= -1e-6);
+    // Movement 4 releases the column from the left hand.
+    assert_eq!(report.movements[3].contact.as_ref().unwrap().kind, "release");
+    // The column 5 mm wider: the fingertips' centres end 5 mm inside it, and before the
+    // contact the fingers go deeper into it than the schedule allows.
+    let mut bad = plan.clone();
+    for o in bad
+        .scene
+        .iter_mut()
+        .chain(bad.movements[0].scene.iter_mut())
+        .filter(|o| o.name == "magenta_column")
+    {
+        o.half_extents[0] += 5.0;
+        o.half_extents[1] += 5.0;
+    }
+    let report = tasks::check::check_plan(&bad, &robot).unwrap();
+    let v: Vec<_> = report
+        .violations
+        .iter()
+        .filter(|v| v.movement == 1 && v.what.contains("magenta_column"))
+        .collect();
+    assert!(
+        v.iter().any(|v| v.what.starts_with("contact:") && v.what.contains("tip")
+            && (v.amount - 5.0).abs() < 0.1),
+        "{v:?}"
+    );
+    // The hand closing early: at the bounce posture the fingers flexed 0.4 rad beyond the
+    // grasp, so that they enter the column well before the contact.
+    let mut early = plan.clone();
+    let seg = &mut early.movements[0].segments[0];
+    let thetaf = seg.thetaf.clone();
+    let b = seg.thetab.as_mut().unwrap();
+    for j in 8..11 {
+        b[j] = thetaf[j] + 0.4;
+    }
+    let report = tasks::check::check_plan(&early, &robot).unwrap();
+    assert!(
+        report.violations.iter().any(|v| v.movement == 1
+            && v.what.contains("into `magenta_column` beyond the contact schedule")
+            && v.time < 0.95
+            && v.amount > 5.0),
+        "{:?}",
+        report.violations
+    );
+}

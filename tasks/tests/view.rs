@@ -65,7 +65,7 @@ fn toy() -> &'static Planned {
     P.get_or_init(|| plan_scenario("toy", &root().join("scenarios/toy-vehicle.toml")))
 }
 
-/// Another plan: 2 movements, 3 objects (one of each shape), N_T = 7.
+/// Another plan: 2 movements, 3 objects (one of each shape), N_T = 8.
 fn small() -> &'static Planned {
     static P: OnceLock<Planned> = OnceLock::new();
     P.get_or_init(|| {
@@ -73,9 +73,10 @@ fn small() -> &'static Planned {
 name = "small"
 robot = "builtin:aros"
 [settings]
-n_t = 7
-# At this coarse N_T the default 0.5 mm lets the hand dip 1.6 mm into the table between
-# samples, and `plan` refuses a plan that fails its check (issue 12, item 9).
+n_t = 8
+# At this coarse N_T the default 0.5 mm lets the hand dip into the table between samples, and
+# `plan` refuses a plan that fails its check (issue 12, item 9). With issue 11's exact shapes
+# N_T = 7 dips 1.8 mm with 2 mm (0.9 mm with 3 mm); N_T = 8 with 2 mm passes.
 sample_margin = 2.0
 [solver]
 name = "sqp"
