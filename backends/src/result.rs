@@ -223,7 +223,7 @@ pub const SECOND_ORDER_TOL: f64 = 1e-3;
 fn not_minimum(p: &Problem, x: &[f64], m: &nlp_core::Multipliers) -> Option<Status> {
     let so = p.second_order(x, m).ok()?;
     let tolerance = SECOND_ORDER_TOL * so.scale;
-    (so.min_curvature < -tolerance).then(|| Status::NotMinimum {
+    (so.min_curvature < -tolerance).then_some(Status::NotMinimum {
         curvature: so.min_curvature,
         tolerance,
         worst_variable: so.worst_variable,
