@@ -18,6 +18,11 @@
 //!   `stop_spread` are the ranges (max - min) of those times over the moving joints, normalised by
 //!   the duration. 0 means all joints start (stop) together; a pure direct movement of the
 //!   trajectory law gives 0.
+//! * Grip aperture (pre-shape, issue 11): the distance from the thumb's tip (finger 3) to the
+//!   midpoint of the tips of fingers 1 and 2 (the frame k,11 origins), over time: its largest
+//!   value and when, and its value at the end. In human reach-to-grasp the aperture opens to a
+//!   maximum wider than the object during the approach and closes onto it at the end
+//!   (Jeannerod 1984; the maximum at about 60 to 80 % of the movement time).
 
 use crate::check::{parse_plan, MalformedPlan, Mov};
 use crate::plan::Plan;
@@ -43,6 +48,8 @@ pub struct HandProfile {
     pub speeds: Vec<f64>,
     /// The moving arm's 11 joints (rad).
     pub joints: Vec<[f64; 11]>,
+    /// Grip aperture (mm): thumb tip to the midpoint of the other two fingertips.
+    pub apertures: Vec<f64>,
 }
 
 /// The human-likeness measures of one movement (see the module's documentation).
@@ -72,6 +79,10 @@ pub struct HumanLikeness {
     pub start_spread: f64,
     /// Spread of the joints' stop times (normalised).
     pub stop_spread: f64,
+    /// Grip aperture at the start, its largest value and at the end (mm).
+    pub aperture: [f64; 3],
+    /// Normalised time of the largest aperture.
+    pub max_aperture_tau: f64,
 }
 
 /// Resamples movement `mov` on a uniform grid.
@@ -82,7 +93,15 @@ pub(crate) fn profile(mov: &Mov, robot: &Robot, per_segment: usize) -> HandProfi
     let dt = dur / n as f64;
     let times: Vec<f64> = (0..=n).map(|i| i as f64 * dt).collect();
     let joints: Vec<[f64; 11]> = times.iter().map(|&t| mov.posture_at(t0 + t)).collect();
-    let positions: Vec<[f64; 3]> = joints.iter().map(|q| model.forward(q).palm()).collect();
+    let poses: Vec<_> = joints.iter().map(|q| model.forward(q)).collect();
+    let positions: Vec<[f64; 3]> = poses.iter().map(|p| p.palm()).collect();
+    let apertures = poses
+        .iter()
+        .map(|p| {
+            let (a, b) = (p.fingertip(0), p.fingertip(1));
+            dist(p.fingertip(2), std::array::from_fn(|i| 0.5 * (a[i] + b[i])))
+        })
+        .collect();
     let speeds = (0..=n)
         .map(|i| {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(n));
@@ -95,6 +114,7 @@ pub(crate) fn profile(mov: &Mov, robot: &Robot, per_segment: usize) -> HandProfi
         positions,
         speeds,
         joints,
+        apertures,
     }
 }
 
@@ -199,6 +219,9 @@ fn measure(mov: &Mov, p: &HandProfile) -> HumanLikeness {
         starts.push(when(0.05));
         stops.push(when(0.95));
     }
+    let amax = (0..=n)
+        .max_by(|&a, &b| p.apertures[a].total_cmp(&p.apertures[b]))
+        .unwrap_or(0);
     let spread = |v: &[f64]| {
         if v.is_empty() {
             0.0
@@ -220,6 +243,8 @@ fn measure(mov: &Mov, p: &HandProfile) -> HumanLikeness {
         moving_joints: starts.len(),
         start_spread: spread(&starts),
         stop_spread: spread(&stops),
+        aperture: [p.apertures[0], p.apertures[amax], p.apertures[n]],
+        max_aperture_tau: p.times[amax] / dur,
     }
 }
 
@@ -253,10 +278,15 @@ impl fmt::Display for HumanLikeness {
             self.main_peak_tau
         )?;
         writeln!(f, "  normalised jerk {:.2}", self.normalised_jerk)?;
-        write!(
+        writeln!(
             f,
             "  joint synchrony ({} moving joints): start spread {:.3}, stop spread {:.3} (of T)",
             self.moving_joints, self.start_spread, self.stop_spread
+        )?;
+        write!(
+            f,
+            "  grip aperture: {:.1} mm at the start, largest {:.1} mm at tau = {:.3}, {:.1} mm at the end",
+            self.aperture[0], self.aperture[1], self.max_aperture_tau, self.aperture[2]
         )
     }
 }

@@ -444,3 +444,20 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
         report.violations
     );
 }
+
+#[test]
+fn the_hand_opens_wider_than_the_column_and_closes_onto_it() {
+    let robot = robot_model::Robot::aros();
+    let h = tasks::humanlike::humanlike(the_plan(), &robot).unwrap();
+    // Movement 1 grasps the column (diameter 90 mm): at the end the aperture is the grip
+    // equation's (the hand's own formula, independent of the plan).
+    let theta9 = robot.hand.grip_theta_from_diameter(90.0).unwrap();
+    let closed = robot.hand.aperture_from_theta(theta9);
+    for m in [&h[0], &h[2]] {
+        let [_, largest, end] = m.aperture;
+        assert!((end - closed).abs() < 1e-6, "{}: {end} vs {closed}", m.name);
+        // The pre-shape: wider than the column before the contact.
+        assert!(largest > closed + 5.0, "{}: {largest}", m.name);
+        assert!(m.max_aperture_tau < 1.0);
+    }
+}
