@@ -465,7 +465,8 @@ fn ellipsoid_root(e: &[f64], y: &[f64]) -> Option<f64> {
     }
     let mut t_lo = lo;
     let mut t_hi = (0..n).map(|i| (e[i] * y[i]).powi(2)).sum::<f64>().sqrt();
-    if !(f(t_hi) <= 0.0) {
+    let f_hi = f(t_hi);
+    if f_hi.is_nan() || f_hi > 0.0 {
         return None;
     }
     for _ in 0..200 {
