@@ -27,6 +27,9 @@ pub struct TorsoRows {
     pub torso: Torso,
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
+    /// The paper's row (the semi-axes inflated by the radius, smooth, a relaxation: the
+    /// inflated ellipse lies inside the offset one) instead of the exact distance.
+    pub relaxed: bool,
 }
 
 /// Table: rows `k`.
@@ -95,7 +98,16 @@ impl SphereRows for TorsoRows {
     }
     #[inline]
     fn row<S: Scalar>(&self, p: &[Vec3<S>], k: usize) -> S {
-        self.torso.row(&p[k], self.kin.radii()[k] + self.margin)
+        let r = self.kin.radii()[k] + self.margin;
+        if self.relaxed {
+            return self.torso.row(&p[k], r);
+        }
+        // The exact distance in the xy-plane from the sphere's centre to the torso's ellipse
+        // (issue 11: the inflated ellipse of the paper's row lets a sphere in by up to 3.5 mm).
+        let (t, q) = (&self.torso, &p[k]);
+        let xy = [q[0] - t.centre[0], q[1] - t.centre[1]];
+        let sd = robot_model::solid::ellipsoid_signed_distance(&t.semi_axes, &xy);
+        (-sd + r) * (1.0 / OBSTACLE_ROW_SCALE)
     }
 }
 

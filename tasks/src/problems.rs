@@ -593,6 +593,7 @@ fn add_collisions(
             kin: kin.clone(),
             torso: robot.torso.clone(),
             margin,
+            relaxed: setting.relaxed,
         },
         table: TableRows {
             kin: kin.clone(),
