@@ -58,20 +58,8 @@ pub fn point_ellipsoid(e: [f64; 3], y: [f64; 3]) -> SurfacePoint {
         x[m] = e[m] * rest.max(0.0).sqrt();
     } else {
         // F(lo) > 0 (or +inf) and F(hi) <= 0 with hi = |(e_i y_i)|.
-        let mut t_lo = lo;
-        let mut t_hi = (0..3).map(|i| (e[i] * a[i]).powi(2)).sum::<f64>().sqrt();
-        for _ in 0..400 {
-            let mid = 0.5 * (t_lo + t_hi);
-            if mid <= t_lo || mid >= t_hi {
-                break;
-            }
-            if f(mid) > 0.0 {
-                t_lo = mid;
-            } else {
-                t_hi = mid;
-            }
-        }
-        let t = 0.5 * (t_lo + t_hi);
+        let hi = (0..3).map(|i| (e[i] * a[i]).powi(2)).sum::<f64>().sqrt();
+        let t = bisect_decreasing(f, lo, hi);
         for i in 0..3 {
             if a[i] > 0.0 {
                 x[i] = e[i] * e[i] * a[i] / (t + e[i] * e[i]);
@@ -84,4 +72,22 @@ pub fn point_ellipsoid(e: [f64; 3], y: [f64; 3]) -> SurfacePoint {
         point,
         signed_distance: if inside { -dist } else { dist },
     }
+}
+
+/// The root of a function decreasing on `[lo, hi]`, positive at `lo` and not positive at `hi`,
+/// by bisection until the interval cannot be halved in `f64`.
+pub fn bisect_decreasing(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let (mut t_lo, mut t_hi) = (lo, hi);
+    for _ in 0..400 {
+        let mid = 0.5 * (t_lo + t_hi);
+        if mid <= t_lo || mid >= t_hi {
+            break;
+        }
+        if f(mid) > 0.0 {
+            t_lo = mid;
+        } else {
+            t_hi = mid;
+        }
+    }
+    0.5 * (t_lo + t_hi)
 }

@@ -41,6 +41,34 @@ pub fn dot<S: Scalar>(a: Vec3<S>, b: Vec3<S>) -> S {
 
 /// The constant vector `v` as scalars.
 #[inline]
+/// `R^T (p - c)`: the point `p` (W) in the axes of a body with centre `c` and rotation `r`
+/// (rows), e.g. an obstacle's.
+#[inline]
+pub fn to_local<S: Scalar>(centre: &[f64; 3], r: &[[f64; 3]; 3], p: &Vec3<S>) -> Vec3<S> {
+    let d = [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
+    std::array::from_fn(|j| d[0] * r[0][j] + d[1] * r[1][j] + d[2] * r[2][j])
+}
+
+/// Two unit vectors `u, v` that complete the unit vector `z` to a right-handed orthonormal
+/// basis `(u, v, z)`.
+pub fn complete_basis(z: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let a = if z[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let d = a[0] * z[0] + a[1] * z[1] + a[2] * z[2];
+    let u = [a[0] - d * z[0], a[1] - d * z[1], a[2] - d * z[2]];
+    let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+    let u = [u[0] / n, u[1] / n, u[2] / n];
+    let v = [
+        z[1] * u[2] - z[2] * u[1],
+        z[2] * u[0] - z[0] * u[2],
+        z[0] * u[1] - z[1] * u[0],
+    ];
+    (u, v)
+}
+
 pub fn cst3<S: Scalar>(v: [f64; 3]) -> Vec3<S> {
     [S::cst(v[0]), S::cst(v[1]), S::cst(v[2])]
 }

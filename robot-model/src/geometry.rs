@@ -126,13 +126,7 @@ impl PreparedEllipsoid {
     /// `p - C` in the ellipsoid's axes: `R^T (p - C)`.
     #[inline]
     pub fn local<S: Scalar>(&self, p: &Vec3<S>) -> Vec3<S> {
-        let d = [
-            p[0] - self.centre[0],
-            p[1] - self.centre[1],
-            p[2] - self.centre[2],
-        ];
-        let r = &self.rotation;
-        std::array::from_fn(|j| d[0] * r[0][j] + d[1] * r[1][j] + d[2] * r[2][j])
+        crate::frame::to_local(&self.centre, &self.rotation, p)
     }
 
     /// Same as [`Ellipsoid::row`].

@@ -115,20 +115,7 @@ pub fn held_cylinder(
     };
     let z = rot(axis);
     // Any two unit vectors completing the axis: a cylinder is symmetric about it.
-    let a = if z[0].abs() < 0.9 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    let d = a[0] * z[0] + a[1] * z[1] + a[2] * z[2];
-    let x = [a[0] - d * z[0], a[1] - d * z[1], a[2] - d * z[2]];
-    let n = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-    let x = [x[0] / n, x[1] / n, x[2] / n];
-    let y = [
-        z[1] * x[2] - z[2] * x[1],
-        z[2] * x[0] - z[0] * x[2],
-        z[0] * x[1] - z[1] * x[0],
-    ];
+    let (x, y) = crate::frame::complete_basis(z);
     crate::PreparedSolid {
         kind: crate::SolidKind::Cylinder {
             radius,

@@ -199,13 +199,7 @@ impl PreparedSolid {
     /// `p - C` in the solid's axes: `R^T (p - C)`.
     #[inline]
     pub fn local<S: Scalar>(&self, p: &Vec3<S>) -> Vec3<S> {
-        let d = [
-            p[0] - self.centre[0],
-            p[1] - self.centre[1],
-            p[2] - self.centre[2],
-        ];
-        let r = &self.rotation;
-        std::array::from_fn(|j| d[0] * r[0][j] + d[1] * r[1][j] + d[2] * r[2][j])
+        crate::frame::to_local(&self.centre, &self.rotation, p)
     }
 
     /// The exact signed distance from `p` (W, mm) to the solid, generic over the scalar:
@@ -463,24 +457,12 @@ fn ellipsoid_root(e: &[f64], y: &[f64]) -> Option<f64> {
     if y.iter().all(|&v| v == 0.0) || (y[m] == 0.0 && f(lo) <= 0.0) {
         return None;
     }
-    let mut t_lo = lo;
-    let mut t_hi = (0..n).map(|i| (e[i] * y[i]).powi(2)).sum::<f64>().sqrt();
-    let f_hi = f(t_hi);
+    let hi = (0..n).map(|i| (e[i] * y[i]).powi(2)).sum::<f64>().sqrt();
+    let f_hi = f(hi);
     if f_hi.is_nan() || f_hi > 0.0 {
         return None;
     }
-    for _ in 0..200 {
-        let mid = 0.5 * (t_lo + t_hi);
-        if mid <= t_lo || mid >= t_hi {
-            break;
-        }
-        if f(mid) > 0.0 {
-            t_lo = mid;
-        } else {
-            t_hi = mid;
-        }
-    }
-    Some(0.5 * (t_lo + t_hi))
+    Some(crate::distance::bisect_decreasing(f, lo, hi))
 }
 
 #[cfg(test)]

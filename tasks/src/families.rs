@@ -314,22 +314,7 @@ pub struct PoseRows {
 impl PoseRows {
     /// Two unit vectors completing `z_tar` to an orthonormal basis.
     fn basis(&self) -> ([f64; 3], [f64; 3]) {
-        let z = self.z_tar;
-        let a = if z[0].abs() < 0.9 {
-            [1.0, 0.0, 0.0]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
-        let d = a[0] * z[0] + a[1] * z[1] + a[2] * z[2];
-        let u = [a[0] - d * z[0], a[1] - d * z[1], a[2] - d * z[2]];
-        let nu = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-        let u = [u[0] / nu, u[1] / nu, u[2] / nu];
-        let v = [
-            z[1] * u[2] - z[2] * u[1],
-            z[2] * u[0] - z[0] * u[2],
-            z[0] * u[1] - z[1] * u[0],
-        ];
-        (u, v)
+        robot_model::frame::complete_basis(self.z_tar)
     }
 
     /// Number of rows of the mode.
