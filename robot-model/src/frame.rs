@@ -39,8 +39,6 @@ pub fn dot<S: Scalar>(a: Vec3<S>, b: Vec3<S>) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// The constant vector `v` as scalars.
-#[inline]
 /// `R^T (p - c)`: the point `p` (W) in the axes of a body with centre `c` and rotation `r`
 /// (rows), e.g. an obstacle's.
 #[inline]
@@ -69,6 +67,8 @@ pub fn complete_basis(z: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     (u, v)
 }
 
+/// The constant vector `v` as scalars.
+#[inline]
 pub fn cst3<S: Scalar>(v: [f64; 3]) -> Vec3<S> {
     [S::cst(v[0]), S::cst(v[1]), S::cst(v[2])]
 }
