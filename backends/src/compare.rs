@@ -81,16 +81,16 @@ impl fmt::Display for Comparison {
                         notes.push(format!("{}: {full}", row.solver));
                     }
                     vec![
-                    row.solver.clone(),
-                    r.status.short().to_string(),
-                    format!("{:.10e}", r.objective()),
-                    format!("{:.2e}", r.max_violation()),
-                    opt(r.kkt_residual()),
-                    r.iterations.map_or("-".into(), |i| i.to_string()),
-                    r.evals.calls().to_string(),
-                    ms(r.time_total),
-                    ms(r.time_in_solver),
-                    ms(r.time_in_evaluations),
+                        row.solver.clone(),
+                        r.status.short().to_string(),
+                        format!("{:.10e}", r.objective()),
+                        format!("{:.2e}", r.max_violation()),
+                        opt(r.kkt_residual()),
+                        r.iterations.map_or("-".into(), |i| i.to_string()),
+                        r.evals.calls().to_string(),
+                        ms(r.time_total),
+                        ms(r.time_in_solver),
+                        ms(r.time_in_evaluations),
                     ]
                 }
                 Err(why) => {

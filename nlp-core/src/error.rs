@@ -128,8 +128,10 @@ pub enum ModelError {
     /// A term or family declared linear or quadratic whose exact second derivatives say
     /// otherwise ([`crate::Problem::measured_classes`]): backends would drop or freeze its
     /// curvature. Declare its class as measured, or [`crate::Class::Auto`].
-    #[error("{kind} `{name}` is declared {declared}, but its exact second derivatives make it \
-             {measured} (block `{block}`, at {at}); declare it {measured} or auto")]
+    #[error(
+        "{kind} `{name}` is declared {declared}, but its exact second derivatives make it \
+             {measured} (block `{block}`, at {at}); declare it {measured} or auto"
+    )]
     WrongClass {
         /// "objective term" or "constraint family".
         kind: &'static str,

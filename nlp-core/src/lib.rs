@@ -71,11 +71,11 @@ pub use error::{EvalError, ModelError};
 pub use index::{Dim, IndexRange, IndexSet};
 pub use model::{Class, FamilyBuilder, GroupBuilder, Model, TermBuilder, VarsBuilder};
 pub use multipliers::CANDIDATE_SLACK;
-pub use second_order::{SecondOrder, ACTIVE_SLACK};
 pub use problem::{FamilyInfo, Problem};
 pub use report::{
     FamilyCheck, FamilyStats, FamilyViolation, KktReport, Multipliers, PointReport, Statistics,
     TermValue,
 };
+pub use second_order::{SecondOrder, ACTIVE_SLACK};
 pub use stats::{EvalCount, EvalStats};
 pub use vars::{Sel, Vars};

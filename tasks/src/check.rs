@@ -37,8 +37,8 @@
 
 use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
-use robot_model::distance::point_ellipsoid;
 use crate::problems::{ContactSchedule, FIRST_FINGER_SPHERE};
+use robot_model::distance::point_ellipsoid;
 use robot_model::{held_cylinder, Arm, PreparedSolid, Robot, Torso, N_JOINTS};
 use serde::Serialize;
 use std::fmt;
@@ -866,7 +866,11 @@ fn arm_spheres(
 }
 
 /// The object a movement grasps or releases: name, solid during the movement, release.
-fn contact_object(mov: &Mov, robot: &Robot, idle_arm: Arm) -> Option<(String, PreparedSolid, bool)> {
+fn contact_object(
+    mov: &Mov,
+    robot: &Robot,
+    idle_arm: Arm,
+) -> Option<(String, PreparedSolid, bool)> {
     for (name, e, reason) in &mov.scene {
         if reason.as_deref() == Some("grasped") {
             return Some((name.clone(), e.prepared(), false));
@@ -966,7 +970,10 @@ fn check_movement(
                 let limit = if finger { r } else { 0.0 };
                 if -c > limit + PENETRATION_TOLERANCE {
                     let what = if finger {
-                        format!("contact: sphere `{name}`'s centre {:.3} mm inside `{oname}`", -c - r)
+                        format!(
+                            "contact: sphere `{name}`'s centre {:.3} mm inside `{oname}`",
+                            -c - r
+                        )
                     } else {
                         format!("contact: sphere `{name}` (not a finger) into `{oname}`")
                     };
@@ -1020,9 +1027,8 @@ fn check_movement(
                         });
                     }
                     if margin < -PENETRATION_TOLERANCE {
-                        let what = format!(
-                            "sphere `{name}` into `{oname}` beyond the contact schedule"
-                        );
+                        let what =
+                            format!("sphere `{name}` into `{oname}` beyond the contact schedule");
                         rec.record(t, ViolationKind::Collision, what, -margin);
                     }
                 }

@@ -362,7 +362,9 @@ fn convex_hull(mut p: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
             Box::new(p.iter().rev())
         };
         for &q in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(q);
@@ -387,7 +389,8 @@ fn projected_ellipse(
         (0..3)
             .map(|j| r[i][j] * semi_axes[j].powi(2) * r[k][j])
             .sum()
-    };    let (maa, mab, mbb): (f64, f64, f64) = (m(a, a), m(a, b), m(b, b));
+    };
+    let (maa, mab, mbb): (f64, f64, f64) = (m(a, a), m(a, b), m(b, b));
     let l00 = maa.sqrt();
     let l10 = if l00 > 0.0 { mab / l00 } else { 0.0 };
     let l11 = (mbb - l10 * l10).max(0.0).sqrt();

@@ -3,8 +3,9 @@
 //! their hands, so that the scene changes along the sequence.
 
 use crate::plan::{
-    CarriedOut, EvaluationsOut, HeldCylinderOut, FamilyOut, IncompleteOut, MovementOut, ObjectOut, Plan, ProblemOut,
-    SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut, WorkingSetOut, SCHEMA,
+    CarriedOut, EvaluationsOut, FamilyOut, HeldCylinderOut, IncompleteOut, MovementOut, ObjectOut,
+    Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut, WorkingSetOut,
+    SCHEMA,
 };
 use crate::problems::{
     bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,

@@ -147,10 +147,18 @@ fn every_family_and_cost_term_has_exact_derivatives() {
             assert!(c.passed, "{c:?}");
         }
         // The relaxation the planner solves first (issue 11) too.
-        let pr = bounce_posture("P1b", &robot, &sb.inscribed(), &thetaf, true, Some(&tc), &settings)
-            .unwrap()
-            .compile()
-            .unwrap();
+        let pr = bounce_posture(
+            "P1b",
+            &robot,
+            &sb.inscribed(),
+            &thetaf,
+            true,
+            Some(&tc),
+            &settings,
+        )
+        .unwrap()
+        .compile()
+        .unwrap();
         for c in pr
             .check_derivatives(&xb, &nlp_core::CheckOptions::default())
             .unwrap()

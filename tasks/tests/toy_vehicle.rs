@@ -316,8 +316,7 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
     let robot = Robot::aros();
     let plan = the_plan();
     // The left arm's final posture of movement 1, its wrist sphere.
-    let thetaf: [f64; 11] =
-        std::array::from_fn(|j| plan.movements[0].segments[0].thetaf[j]);
+    let thetaf: [f64; 11] = std::array::from_fn(|j| plan.movements[0].segments[0].thetaf[j]);
     let pose = robot.arm(Arm::Left).forward(&thetaf);
     let (p, r) = (pose.spheres[3], pose.radii[3]);
     let c = column_under_the_rim(p, r, 2.0);
@@ -372,11 +371,9 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
     };
     let report = with("cylinder", [45.0, 45.0, 170.0]);
     assert!(
-        report
-            .violations
-            .iter()
-            .any(|v| v.movement == 2 && v.what == "sphere `left.wrist` into `probe`"
-                && (v.amount - 2.0).abs() < 1e-6),
+        report.violations.iter().any(|v| v.movement == 2
+            && v.what == "sphere `left.wrist` into `probe`"
+            && (v.amount - 2.0).abs() < 1e-6),
         "{report:?}"
     );
     let report = with("ellipsoid", [45.0, 45.0, 170.0]);
@@ -401,7 +398,10 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
     assert_eq!(contact.object, "magenta_column");
     assert!(contact.min_margin.as_ref().unwrap().clearance >= -1e-6);
     // Movement 4 releases the column from the left hand.
-    assert_eq!(report.movements[3].contact.as_ref().unwrap().kind, "release");
+    assert_eq!(
+        report.movements[3].contact.as_ref().unwrap().kind,
+        "release"
+    );
     // The column 5 mm wider: the fingertips' centres end 5 mm inside it, and before the
     // contact the fingers go deeper into it than the schedule allows.
     let mut bad = plan.clone();
@@ -421,7 +421,8 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
         .filter(|v| v.movement == 1 && v.what.contains("magenta_column"))
         .collect();
     assert!(
-        v.iter().any(|v| v.what.starts_with("contact:") && v.what.contains("tip")
+        v.iter().any(|v| v.what.starts_with("contact:")
+            && v.what.contains("tip")
             && (v.amount - 5.0).abs() < 0.1),
         "{v:?}"
     );
@@ -437,7 +438,8 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
     let report = tasks::check::check_plan(&early, &robot).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
-            && v.what.contains("into `magenta_column` beyond the contact schedule")
+            && v.what
+                .contains("into `magenta_column` beyond the contact schedule")
             && v.time < 0.95
             && v.amount > 5.0),
         "{:?}",

@@ -34,13 +34,21 @@ fn settings_for(v: &Variant, p: &Problem) -> IpoptSettings {
     let linear = |eq: bool| {
         p.families()
             .iter()
-            .filter(|f| if eq { f.equality_rows > 0 } else { f.equality_rows < f.rows.len() })
+            .filter(|f| {
+                if eq {
+                    f.equality_rows > 0
+                } else {
+                    f.equality_rows < f.rows.len()
+                }
+            })
             .all(|f| f.class == Class::Linear)
     };
     for (k, val) in &v.options {
         if val == "qp" {
             let holds = match k.as_str() {
-                "hessian_constant" => p.objective_class() <= Class::Quadratic && linear(true) && linear(false),
+                "hessian_constant" => {
+                    p.objective_class() <= Class::Quadratic && linear(true) && linear(false)
+                }
                 "jac_c_constant" => linear(true),
                 "jac_d_constant" => linear(false),
                 _ => panic!("`qp` is for hessian_constant, jac_c_constant, jac_d_constant"),
@@ -108,7 +116,9 @@ fn main() {
             for v in variants.iter_mut() {
                 let solver = Ipopt::new(settings_for(v, &p));
                 let t0 = Instant::now();
-                let r = solver.solve(&p, &Start::of(&p), &mut NoObserver).expect("solves");
+                let r = solver
+                    .solve(&p, &Start::of(&p), &mut NoObserver)
+                    .expect("solves");
                 v.times.push(t0.elapsed().as_secs_f64() * 1e3);
                 v.eval_times.push(r.time_in_evaluations.as_secs_f64() * 1e3);
                 let got = (
@@ -140,7 +150,11 @@ fn main() {
         println!(
             "| {} | {} | {:.3} | {:.3} | {:.3} | {} |",
             v.name,
-            if opts.is_empty() { "defaults".into() } else { opts.join(", ") },
+            if opts.is_empty() {
+                "defaults".into()
+            } else {
+                opts.join(", ")
+            },
             median(&mut v.times),
             median(&mut v.eval_times),
             mean,

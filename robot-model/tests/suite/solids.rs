@@ -110,16 +110,26 @@ fn signed_distances_agree_with_a_dense_sample_of_the_surface() {
             ];
             let d = s.signed_distance(p);
             let reference = brute_force_distance(kind, p);
-            let signed = if inside(kind, p) { -reference } else { reference };
+            let signed = if inside(kind, p) {
+                -reference
+            } else {
+                reference
+            };
             // The sample's spacing is at most 2 pi 170 / 400 < 2.7 mm, so the nearest sample
             // point is within 1.4 mm of the nearest surface point: the error of the reference
             // is below 1.4^2 / (2 d) + rounding, well under 0.1 mm more than a few mm away.
             let slack = if reference > 5.0 { 0.25 } else { 1.5 };
             // The sample's nearest point is never nearer than the true nearest point.
             if inside(kind, p) {
-                assert!(d >= signed - 1e-9, "{kind:?} at {p:?}: {d} below the sampled {signed}");
+                assert!(
+                    d >= signed - 1e-9,
+                    "{kind:?} at {p:?}: {d} below the sampled {signed}"
+                );
             } else {
-                assert!(d <= signed + 1e-9, "{kind:?} at {p:?}: {d} above the sampled {signed}");
+                assert!(
+                    d <= signed + 1e-9,
+                    "{kind:?} at {p:?}: {d} above the sampled {signed}"
+                );
             }
             assert!(
                 (d - signed).abs() <= slack,
@@ -162,7 +172,10 @@ fn rim_and_corner_penetrations_that_an_inscribed_ellipsoid_misses_are_caught() {
     let inscribed = Ellipsoid::upright([0.0; 3], [45.0, 45.0, 170.0]);
     let d = 3.0 / 2f64.sqrt();
     let p = [45.0 + d, 0.0, 170.0 + d];
-    assert!(inscribed.row(&p, 5.0, 5.0) < 0.0, "the inscribed ellipsoid accepts it");
+    assert!(
+        inscribed.row(&p, 5.0, 5.0) < 0.0,
+        "the inscribed ellipsoid accepts it"
+    );
     assert!(inscribed.exact_clearance(p, 5.0) > 5.0);
     assert!(column.row(&p, 5.0, 5.0) > 0.0, "the exact row refuses it");
     assert!((column.exact_clearance(p, 5.0) - (3.0 - 5.0)).abs() < 1e-12);
@@ -172,7 +185,10 @@ fn rim_and_corner_penetrations_that_an_inscribed_ellipsoid_misses_are_caught() {
     let inscribed = Ellipsoid::upright([0.0; 3], [50.0, 43.5, 20.0]);
     let u = 10.0 / 3f64.sqrt();
     let p = [50.0 + u, 43.5 + u, 20.0 + u];
-    assert!(inscribed.row(&p, 20.0, 5.0) < 0.0, "the inscribed ellipsoid accepts it");
+    assert!(
+        inscribed.row(&p, 20.0, 5.0) < 0.0,
+        "the inscribed ellipsoid accepts it"
+    );
     assert!(nut.row(&p, 20.0, 5.0) > 0.0);
     assert!((nut.exact_clearance(p, 20.0) + 10.0).abs() < 1e-12);
 }
@@ -220,7 +236,11 @@ fn signed_distance_derivatives_match_finite_differences_in_every_region() {
         ),
         (
             KINDS[2],
-            vec![[90.0, 10.0, 30.0], [-20.0, 50.0, -160.0], [10.0, 20.0, 30.0]],
+            vec![
+                [90.0, 10.0, 30.0],
+                [-20.0, 50.0, -160.0],
+                [10.0, 20.0, 30.0],
+            ],
         ),
     ];
     for (kind, points) in cases {

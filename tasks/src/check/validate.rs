@@ -163,11 +163,20 @@ fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, Malforme
     let axis = finite3(&format!("{g}.axis"), c.cylinder.axis)?;
     let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
     if !((len - 1.0).abs() <= 1e-9) {
-        return Err(bad(format!("{g}.axis"), format!("has length {len}, expected 1")));
+        return Err(bad(
+            format!("{g}.axis"),
+            format!("has length {len}, expected 1"),
+        ));
     }
-    for (field, v) in [("radius", c.cylinder.radius), ("half_height", c.cylinder.half_height)] {
+    for (field, v) in [
+        ("radius", c.cylinder.radius),
+        ("half_height", c.cylinder.half_height),
+    ] {
         if !(v > 0.0 && v.is_finite()) {
-            return Err(bad(format!("{g}.{field}"), format!("is {v}, expected a positive length")));
+            return Err(bad(
+                format!("{g}.{field}"),
+                format!("is {v}, expected a positive length"),
+            ));
         }
     }
     Ok(Carried {

@@ -27,7 +27,9 @@ fn default_solver(name: &str) -> Box<dyn Solver> {
 fn ipopt_ends_hs100_optimal_without_a_violation_above_the_recheck_tolerance() {
     let (hs, p) = compile("hs100");
     let ipopt = default_solver("ipopt");
-    let r = ipopt.solve(&p, &Start::of(&p), &mut NoObserver).expect("solves");
+    let r = ipopt
+        .solve(&p, &Start::of(&p), &mut NoObserver)
+        .expect("solves");
     assert_eq!(r.status, Status::Optimal, "{}", r.status);
     let tol = ipopt.feasibility_tol();
     assert_eq!(tol, FEAS_TOL);
@@ -47,7 +49,10 @@ fn ipopt_ends_hs100_optimal_without_a_violation_above_the_recheck_tolerance() {
         .expect("valid alone");
     match Ipopt::new(relaxed).solve(&p, &Start::of(&p), &mut NoObserver) {
         Err(SolverError::Settings(why)) => assert_eq!(why.name, "bound_relax_factor"),
-        other => panic!("bound_relax_factor 1e-6 on hs100: {:?}", other.map(|r| r.status)),
+        other => panic!(
+            "bound_relax_factor 1e-6 on hs100: {:?}",
+            other.map(|r| r.status)
+        ),
     }
     let by_name = IpoptSettings::builder()
         .option_num("bound_relax_factor", 1e-8)
@@ -77,7 +82,11 @@ fn slsqp_on_hs100_is_not_verified() {
         } => assert!(kkt_residual > tolerance),
         other => panic!("expected not-verified, got {other} ({})", r.native_status),
     }
-    assert!(r.native_status.contains("FTOL_REACHED"), "{}", r.native_status);
+    assert!(
+        r.native_status.contains("FTOL_REACHED"),
+        "{}",
+        r.native_status
+    );
     assert!(r.status.to_string().contains("not a verified optimum"));
 }
 
@@ -96,11 +105,15 @@ fn compare_shows_not_verified() {
         .unwrap_or_else(|| panic!("no slsqp line:\n{text}"));
     assert!(line.contains("not-verified"), "{text}");
     assert!(
-        text.lines()
-            .any(|l| l.trim_start().starts_with("slsqp: stopped, not a verified optimum")),
+        text.lines().any(|l| l
+            .trim_start()
+            .starts_with("slsqp: stopped, not a verified optimum")),
         "{text}"
     );
-    let ipopt_line = text.lines().find(|l| l.starts_with("ipopt ")).expect("ipopt");
+    let ipopt_line = text
+        .lines()
+        .find(|l| l.starts_with("ipopt "))
+        .expect("ipopt");
     assert!(ipopt_line.contains("optimal"), "{text}");
 }
 
@@ -131,10 +144,16 @@ fn mma_on_hs108_returns_with_a_limit_status() {
     ] {
         let mma = Nlopt::with_settings(settings);
         let started = Instant::now();
-        let r = mma.solve(&p, &Start::of(&p), &mut NoObserver).expect("runs");
+        let r = mma
+            .solve(&p, &Start::of(&p), &mut NoObserver)
+            .expect("runs");
         let took = started.elapsed();
         assert!(took < Duration::from_secs(10), "{what}: took {took:?}");
-        assert_eq!(r.status, status, "{what}: {} ({})", r.status, r.native_status);
+        assert_eq!(
+            r.status, status,
+            "{what}: {} ({})",
+            r.status, r.native_status
+        );
     }
 }
 
@@ -153,7 +172,12 @@ fn auto_classes_agree_with_the_declared_ones() {
         }
         let auto = hs.model.compile().unwrap_or_else(|e| panic!("{name}: {e}"));
         let obj = (declared.objective_class(), auto.objective_class());
-        assert!(obj.1 <= obj.0, "{name}: objective declared {} measured {}", obj.0, obj.1);
+        assert!(
+            obj.1 <= obj.0,
+            "{name}: objective declared {} measured {}",
+            obj.0,
+            obj.1
+        );
         if obj.0 <= Class::Quadratic {
             assert_eq!(obj.1, obj.0, "{name}: objective");
         } else if obj.1 < obj.0 {
@@ -161,7 +185,13 @@ fn auto_classes_agree_with_the_declared_ones() {
         }
         for (d, a) in declared.families().iter().zip(auto.families()) {
             assert_eq!(d.name, a.name);
-            assert!(a.class <= d.class, "{name}: `{}` declared {} measured {}", d.name, d.class, a.class);
+            assert!(
+                a.class <= d.class,
+                "{name}: `{}` declared {} measured {}",
+                d.name,
+                d.class,
+                a.class
+            );
             if d.class <= Class::Quadratic {
                 assert_eq!(a.class, d.class, "{name}: family `{}`", d.name);
             } else if a.class < d.class {
@@ -276,7 +306,11 @@ fn hs116_reference_is_the_local_optimum_just_below_the_listed_point() {
     let (lo, hi) = (p.g_lower(), p.g_upper());
     let mut predicted = 0.0;
     for i in 0..p.m() {
-        let slack = if mult.rows[i] < 0.0 { g[i] - lo[i] } else { hi[i] - g[i] };
+        let slack = if mult.rows[i] < 0.0 {
+            g[i] - lo[i]
+        } else {
+            hi[i] - g[i]
+        };
         if slack.is_finite() {
             predicted += mult.rows[i].abs() * slack;
         }
@@ -288,8 +322,17 @@ fn hs116_reference_is_the_local_optimum_just_below_the_listed_point() {
     let mut slacks: Vec<String> = Vec::new();
     for i in 0..p.m() {
         if mult.rows[i].abs() > 1e-3 {
-            let slack = if mult.rows[i] < 0.0 { g[i] - lo[i] } else { hi[i] - g[i] };
-            slacks.push(format!("{} {:.2e} (lambda {:.1})", p.row_label(i), slack, mult.rows[i]));
+            let slack = if mult.rows[i] < 0.0 {
+                g[i] - lo[i]
+            } else {
+                hi[i] - g[i]
+            };
+            slacks.push(format!(
+                "{} {:.2e} (lambda {:.1})",
+                p.row_label(i),
+                slack,
+                mult.rows[i]
+            ));
         }
     }
     eprintln!(
@@ -354,7 +397,10 @@ fn a_saddle_point_found_without_multipliers_is_not_a_minimum() {
         .start(&[0.0, 0.0])
         .add()
         .expect("variables");
-    m.objective("f", Saddle).reads(&[x.all()]).add().expect("objective");
+    m.objective("f", Saddle)
+        .reads(&[x.all()])
+        .add()
+        .expect("objective");
     let p = m.compile().expect("compiles");
     let r = default_solver("slsqp")
         .solve(&p, &Start::of(&p), &mut NoObserver)
@@ -368,7 +414,13 @@ fn a_saddle_point_found_without_multipliers_is_not_a_minimum() {
             assert!((curvature + 2.0).abs() < 1e-9, "{curvature}");
             assert_eq!(worst_variable, "x[1]");
         }
-        other => panic!("expected not-a-minimum, got {other} ({}) at {:?}", r.native_status, r.x),
+        other => panic!(
+            "expected not-a-minimum, got {other} ({}) at {:?}",
+            r.native_status, r.x
+        ),
     }
-    assert!(r.status.to_string().starts_with("first-order point, not a local minimum"));
+    assert!(r
+        .status
+        .to_string()
+        .starts_with("first-order point, not a local minimum"));
 }
