@@ -136,13 +136,13 @@ impl SphereRows for ObstacleRows {
         if self.exempt[l][k] {
             S::cst(-1.0)
         } else {
-            let o = &self.obstacles[l];
-            let r = self.kin.radii()[k];
-            if self.relaxed {
-                o.relaxed_row(&p[k], r, self.clearance)
-            } else {
-                o.row(&p[k], r, self.clearance) * (1.0 / OBSTACLE_ROW_SCALE)
-            }
+            solid_row(
+                &self.obstacles[l],
+                self.relaxed,
+                &p[k],
+                self.kin.radii()[k],
+                self.clearance,
+            )
         }
     }
 }
@@ -257,11 +257,24 @@ pub struct TargetRows {
 impl TargetRows {
     #[inline]
     fn row<S: Scalar>(&self, p: &Vec3<S>, radius: f64, clearance: f64) -> S {
-        if self.relaxed {
-            self.target.relaxed_row(p, radius, clearance)
-        } else {
-            self.target.row(p, radius, clearance) * (1.0 / OBSTACLE_ROW_SCALE)
-        }
+        solid_row(&self.target, self.relaxed, p, radius, clearance)
+    }
+}
+
+/// The row of a sphere against a solid, as obstacle and target rows write it: the exact
+/// distance scaled by [`OBSTACLE_ROW_SCALE`], or the relaxation's smooth row.
+#[inline]
+fn solid_row<S: Scalar>(
+    solid: &PreparedSolid,
+    relaxed: bool,
+    p: &Vec3<S>,
+    radius: f64,
+    clearance: f64,
+) -> S {
+    if relaxed {
+        solid.relaxed_row(p, radius, clearance)
+    } else {
+        solid.row(p, radius, clearance) * (1.0 / OBSTACLE_ROW_SCALE)
     }
 }
 
