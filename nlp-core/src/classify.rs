@@ -181,6 +181,7 @@ impl Model {
             n_full: self.n_full,
             terms: self.terms.clone(),
             families: self.families.clone(),
+            prefix: String::new(),
         };
         for e in probe.terms.iter_mut().chain(probe.families.iter_mut()) {
             if is_auto(e.class) {

@@ -87,6 +87,8 @@ pub struct Model {
     pub(crate) n_full: usize,
     pub(crate) terms: Vec<Entry>,
     pub(crate) families: Vec<Entry>,
+    /// Put before every name declared from now on ([`Model::set_prefix`]).
+    pub(crate) prefix: String,
 }
 
 fn check_name(kind: &'static str, name: &str) -> Result<(), ModelError> {
@@ -113,7 +115,21 @@ impl Model {
             n_full: 0,
             terms: Vec::new(),
             families: Vec::new(),
+            prefix: String::new(),
         }
+    }
+
+    /// Puts `prefix` before the name of every variable group, objective term, constraint
+    /// family and group declared from now on (until the next call; `""` for none), so that
+    /// code which declares one part of a model with fixed names can declare it twice: the two
+    /// arms of a bimanual problem as `right.pose` and `left.pose`. Names given to
+    /// [`Model::set_class`] are full names.
+    pub fn set_prefix(&mut self, prefix: &str) {
+        self.prefix = prefix.to_string();
+    }
+
+    fn full(&self, name: &str) -> String {
+        format!("{}{name}", self.prefix)
     }
 
     /// The model's name.
@@ -124,8 +140,8 @@ impl Model {
     /// Starts declaring a group of `len` variables: unbounded, starting at zero, none fixed.
     pub fn variables(&mut self, name: &str, len: usize) -> VarsBuilder<'_> {
         VarsBuilder {
+            name: self.full(name),
             model: self,
-            name: name.to_string(),
             lower: vec![f64::NEG_INFINITY; len],
             upper: vec![f64::INFINITY; len],
             start: vec![0.0; len],
@@ -137,8 +153,8 @@ impl Model {
     /// Starts declaring an objective term: a single block by default, see [`TermBuilder::over`].
     pub fn objective<B: Block>(&mut self, name: &str, block: B) -> TermBuilder<'_> {
         TermBuilder {
+            name: self.full(name),
             model: self,
-            name: name.to_string(),
             index: IndexSet::scalar(),
             reads: None,
             class: Class::Nonlinear,
@@ -156,8 +172,8 @@ impl Model {
     ) -> FamilyBuilder<'_> {
         let dims = index.dims().len();
         FamilyBuilder {
+            name: self.full(name),
             model: self,
-            name: name.to_string(),
             index,
             block_dims: dims,
             reads: None,
@@ -176,8 +192,8 @@ impl Model {
         block: B,
     ) -> GroupBuilder<'_> {
         GroupBuilder {
+            name: self.full(name),
             model: self,
-            name: name.to_string(),
             blocks,
             reads: None,
             class: Class::Nonlinear,
@@ -612,6 +628,7 @@ impl GroupBuilder<'_> {
         }
         let mut members: Vec<Member> = Vec::new();
         for (name, rows, bounds) in self.members {
+            let name = self.model.full(&name);
             if name != self.name {
                 self.model.claim("constraint family", &name)?;
             }

@@ -970,3 +970,46 @@ fn group_members_need_names_of_their_own() {
         .unwrap_err();
     assert!(e.to_string().contains("ok[r=1]"), "{e}");
 }
+
+#[test]
+fn a_prefix_lets_one_part_be_declared_twice_under_two_names() {
+    // The same declaring code run for two parts (two arms of one problem): without a prefix
+    // the second run's names are taken, with one they are distinct, and the prefix ends where
+    // it is reset.
+    fn part(m: &mut Model) -> Result<(), ModelError> {
+        let x = m.variables("x", 1).start(&[3.0]).add()?;
+        m.objective("dist", Target { target: 1.0 })
+            .reads(&[x.all()])
+            .add()?;
+        m.constraints("upper", IndexSet::scalar(), Identity)
+            .reads(&[x.all()])
+            .upper(5.0)
+            .add()
+    }
+    let mut m = Model::new("two");
+    part(&mut m).unwrap();
+    assert!(matches!(
+        part(&mut m),
+        Err(ModelError::DuplicateName { .. })
+    ));
+    let mut m = Model::new("two");
+    m.set_prefix("right.");
+    part(&mut m).unwrap();
+    m.set_prefix("left.");
+    part(&mut m).unwrap();
+    m.set_prefix("");
+    let y = m.variables("y", 1).add().unwrap();
+    m.constraints("upper", IndexSet::scalar(), Identity)
+        .reads(&[y.all()])
+        .upper(1.0)
+        .add()
+        .unwrap();
+    let names = m.entry_names();
+    for n in ["right.dist", "left.dist", "right.upper", "left.upper", "upper"] {
+        assert!(names.iter().any(|e| e == n), "{n} not in {names:?}");
+    }
+    let p = m.compile().unwrap();
+    assert_eq!(p.n(), 3);
+    // Each part's objective term is its own: (3 - 1)^2 twice.
+    assert_eq!(p.objective(&[3.0, 3.0, 0.0]).unwrap(), 8.0);
+}

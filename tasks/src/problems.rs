@@ -10,7 +10,7 @@ use crate::families::{
 };
 use crate::kin::{ArmKin, Layout};
 use crate::trajectory::{bounce, direct, samples, Timing};
-use nlp_core::{Class, IndexSet, Model, Sel};
+use nlp_core::{Class, IndexSet, Model, Sel, Vars};
 use robot_model::{ArmModel, CarriedObject, Robot, Solid, N_JOINTS};
 use std::sync::Arc;
 
@@ -653,12 +653,28 @@ pub fn final_posture(
     settings: &PlannerSettings,
 ) -> Result<Model, PlanError> {
     settings.validate()?;
+    let mut m = Model::new(name);
+    add_final_arm(&mut m, name, robot, setting, target, settings)?;
+    Ok(m)
+}
+
+/// Declares one arm's part of a final posture problem in `m`: its variables `theta`, its cost
+/// terms, pose rows and collision rows (those of the other arm as `setting.other` gives them).
+/// A bimanual problem declares both arms' parts under the prefixes `right.` and `left.`
+/// ([`nlp_core::Model::set_prefix`]). Returns the variables and the arm's kinematics.
+pub fn add_final_arm(
+    m: &mut Model,
+    name: &str,
+    robot: &Robot,
+    setting: &ArmSetting,
+    target: &PoseTarget,
+    settings: &PlannerSettings,
+) -> Result<(Vars, Arc<ArmKin>), PlanError> {
     let kin = Arc::new(ArmKin {
         model: setting.arm.clone(),
         carried: setting.carried.clone(),
         layout: Layout::Final { hand: target.hand },
     });
-    let mut m = Model::new(name);
     let (lo, hi) = kin.var_bounds(settings.limit_margin);
     let start = kin.start_within(&setting.theta0, &lo, &hi);
     let theta = m
@@ -668,7 +684,7 @@ pub fn final_posture(
         .start(&start)
         .add()?;
     add_costs(
-        &mut m,
+        m,
         &kin,
         setting,
         theta.all(),
@@ -716,7 +732,7 @@ pub fn final_posture(
         }
     }
     add_collisions(
-        &mut m,
+        m,
         robot,
         &kin,
         setting,
@@ -726,7 +742,7 @@ pub fn final_posture(
         0.0,
         None,
     )?;
-    Ok(m)
+    Ok((theta, kin))
 }
 
 /// Pb: the bounce posture that makes the movement from `theta0` to `thetaf` free of collisions
@@ -844,13 +860,35 @@ pub fn bounce_posture_with(
     pairs: Option<&PairSet>,
 ) -> Result<Model, PlanError> {
     settings.validate()?;
+    let mut m = Model::new(name);
+    add_bounce_arm(
+        &mut m, name, robot, setting, thetaf, free_hand, target, settings, pairs,
+    )?;
+    Ok(m)
+}
+
+/// Declares one arm's part of a bounce posture problem in `m` (as [`add_final_arm`] does for
+/// Pa): its bounce variables `theta_b`, cost terms, joint limits along the trajectory,
+/// collision rows at every sample and the target rows. Returns the variables and the arm's
+/// kinematics.
+#[allow(clippy::too_many_arguments)]
+pub fn add_bounce_arm(
+    m: &mut Model,
+    name: &str,
+    robot: &Robot,
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    target: Option<&TargetClearance>,
+    settings: &PlannerSettings,
+    pairs: Option<&PairSet>,
+) -> Result<(Vars, Arc<ArmKin>), PlanError> {
     let n_t = settings.n_t;
     let taus = samples(n_t);
     let kin = Arc::new(bounce_kin(setting, thetaf, free_hand, settings));
     let nv = kin.n_vars();
     let (lo, hi) = kin.var_bounds(settings.limit_margin);
     let start = kin.start_within(&setting.theta0, &lo, &hi);
-    let mut m = Model::new(name);
     let theta = m
         .variables("theta_b", nv)
         .lower(&lo)
@@ -858,7 +896,7 @@ pub fn bounce_posture_with(
         .start(&start)
         .add()?;
     add_costs(
-        &mut m,
+        m,
         &kin,
         setting,
         theta.all(),
@@ -895,7 +933,7 @@ pub fn bounce_posture_with(
     })
     .add()?;
     add_collisions(
-        &mut m,
+        m,
         robot,
         &kin,
         setting,
@@ -950,5 +988,5 @@ pub fn bounce_posture_with(
             .add()?;
         }
     }
-    Ok(m)
+    Ok((theta, kin))
 }
