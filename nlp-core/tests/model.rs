@@ -1005,7 +1005,13 @@ fn a_prefix_lets_one_part_be_declared_twice_under_two_names() {
         .add()
         .unwrap();
     let names = m.entry_names();
-    for n in ["right.dist", "left.dist", "right.upper", "left.upper", "upper"] {
+    for n in [
+        "right.dist",
+        "left.dist",
+        "right.upper",
+        "left.upper",
+        "upper",
+    ] {
         assert!(names.iter().any(|e| e == n), "{n} not in {names:?}");
     }
     let p = m.compile().unwrap();
