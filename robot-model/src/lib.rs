@@ -35,6 +35,7 @@
 //! ```
 
 mod arm;
+pub mod convex;
 mod description;
 pub mod distance;
 mod error;

@@ -38,8 +38,11 @@
 use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
 use crate::problems::{ContactSchedule, FIRST_FINGER_SPHERE};
+use robot_model::convex::{
+    clearance as convex_clearance, cylinder_above_plane, Ball, Convex, Shadow, TorsoSection,
+};
 use robot_model::distance::point_ellipsoid;
-use robot_model::{held_cylinder, Arm, PreparedSolid, Robot, Torso, N_JOINTS};
+use robot_model::{held_cylinder, Arm, PreparedSolid, Robot, SolidKind, Torso, N_JOINTS};
 use serde::Serialize;
 use std::fmt;
 
@@ -130,7 +133,7 @@ pub fn rest_spheres(
 }
 
 /// The deepest penetration beyond [`PENETRATION_TOLERANCE`] of `spheres` into the torso, the
-/// table top at `table`, the `objects` (exact clearance from the declared solid) and the `others`
+/// table top at `table` (but a held object's, named `object#k`), the `objects` (exact clearance from the declared solid) and the `others`
 /// (sphere against sphere); `None` when they are free of collision.
 pub fn deepest_penetration(
     torso: &Torso,
@@ -152,7 +155,11 @@ pub fn deepest_penetration(
     for s in spheres {
         let (p, r) = (s.centre, s.radius);
         see(&s.name, "the torso".into(), torso_clearance(torso, p, r));
-        see(&s.name, "the table top".into(), p[2] - r - table);
+        // A held object's spheres (`object#k`) contain its cylinder, whose lowest point is
+        // measured against the table by the caller (`cylinder_above_plane`).
+        if !s.name.contains('#') {
+            see(&s.name, "the table top".into(), p[2] - r - table);
+        }
         for (name, e) in objects {
             see(&s.name, format!("object `{name}`"), e.exact_clearance(p, r));
         }
@@ -243,8 +250,12 @@ pub struct MovementCheck {
     pub arm: String,
     /// Samples checked.
     pub samples: usize,
-    /// The smallest clearance over all non-exempt pairs.
+    /// The smallest clearance over all non-exempt pairs, against the declared shapes: a held
+    /// object as its cylinder (issue 11).
     pub min_clearance: Option<MinClearance>,
+    /// The same with a held object as the planner models it, the spheres that contain its
+    /// cylinder (`carried.local_centres`, `carried.radius`): at most `min_clearance`.
+    pub model_min_clearance: Option<MinClearance>,
     /// The largest grasp point error over the segments with a target (mm).
     pub position_error: Option<f64>,
     /// The largest angle between `x7` and `z_tar` (degrees).
@@ -891,6 +902,368 @@ fn contact_object(
     ))
 }
 
+/// A body that moves with an arm at a sample: one of its spheres, or the cylinder it holds.
+enum Body<'a> {
+    Sphere {
+        name: String,
+        centre: [f64; 3],
+        radius: f64,
+        carried: bool,
+    },
+    Held {
+        name: &'a str,
+        solid: PreparedSolid,
+        /// In the planner's model, where the spheres stand for it elsewhere: its lowest point
+        /// against the table, the planner's row for it (`families::held_table_row`).
+        table_only: bool,
+    },
+}
+
+/// The clearance of one pair of bodies at a sample and its two nearest points (mm).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Pair {
+    /// The moving body: `left.f1_tip`, `magenta_column#2` (a sphere of the planner's model of
+    /// a held object) or `magenta_column` (the held cylinder itself).
+    pub body: String,
+    /// The obstacle: `torso`, `table`, a scene object, an idle arm sphere (`right.elbow`), a
+    /// held object's sphere or its cylinder.
+    pub obstacle: String,
+    /// Clearance (mm), negative for an overlap (then a lower bound of the depth where both are
+    /// solids: [`robot_model::convex`]).
+    pub clearance: f64,
+    /// The body's point nearest to the obstacle.
+    pub a: [f64; 3],
+    /// The obstacle's point nearest to the body.
+    pub b: [f64; 3],
+}
+
+/// What the bodies of a movement are measured against, with the exemptions: the one source of
+/// [`check_plan`]'s clearances and of the 3D view's ([`crate::view`]).
+///
+/// Two representations of a held object: `declared` measures its cylinder itself (the plan's
+/// `carried.cylinder`, placed by frame 7), else the planner's model, the spheres of
+/// `carried.local_centres` that contain it.
+pub(crate) struct Geometry<'a> {
+    mov: &'a Mov,
+    robot: &'a Robot,
+    table: f64,
+    scene: Vec<(&'a str, PreparedSolid, Option<&'a str>)>,
+    /// The idle arm's bodies, the declared ones (its held cylinder) and the model's (spheres).
+    idle: [Vec<Body<'a>>; 2],
+    /// The idle hand's object is the one this movement grasps or releases: it is measured
+    /// against its contact schedule, not as an obstacle.
+    idle_object_exempt: bool,
+}
+
+fn torso_pair(torso: &Torso, body: &str, p: [f64; 3], r: f64) -> Pair {
+    let y = [p[0] - torso.centre[0], p[1] - torso.centre[1], 0.0];
+    let sp = point_ellipsoid([torso.semi_axes[0], torso.semi_axes[1], 1e12], y);
+    let b = [
+        torso.centre[0] + sp.point[0],
+        torso.centre[1] + sp.point[1],
+        p[2],
+    ];
+    sphere_pair(body, "torso", p, r, torso_clearance(torso, p, r), b)
+}
+
+/// A pair of a sphere of centre `p` and radius `r`, its clearance `c` and the obstacle's
+/// nearest point `b`.
+fn sphere_pair(body: &str, obstacle: &str, p: [f64; 3], r: f64, c: f64, b: [f64; 3]) -> Pair {
+    let d: [f64; 3] = std::array::from_fn(|i| b[i] - p[i]);
+    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let a = if l > 1e-12 {
+        std::array::from_fn(|i| p[i] + r * d[i] / l)
+    } else {
+        p
+    };
+    Pair {
+        body: body.to_string(),
+        obstacle: obstacle.to_string(),
+        clearance: c,
+        a,
+        b,
+    }
+}
+
+fn solid_pair(body: &str, obstacle: &str, a: &dyn Convex, b: &dyn Convex) -> Pair {
+    let s = convex_clearance(a, b);
+    Pair {
+        body: body.to_string(),
+        obstacle: obstacle.to_string(),
+        clearance: s.clearance,
+        a: s.a,
+        b: s.b,
+    }
+}
+
+/// The held cylinder's pair with the table top at `table` (exact, closed form).
+fn held_table_pair(body: &str, solid: &PreparedSolid, table: f64) -> Pair {
+    let SolidKind::Cylinder {
+        radius,
+        half_height,
+    } = solid.kind
+    else {
+        unreachable!("a held object is a cylinder")
+    };
+    let r = &solid.rotation;
+    let axis = [r[0][2], r[1][2], r[2][2]];
+    let c = cylinder_above_plane(solid.centre, axis, radius, half_height, table);
+    // The lowest point: the lower end's rim, across the axis downwards.
+    let s = if axis[2] > 0.0 { -1.0 } else { 1.0 };
+    let down = [
+        -axis[0] * axis[2],
+        -axis[1] * axis[2],
+        -(1.0 - axis[2] * axis[2]),
+    ];
+    let dn = (down[0] * down[0] + down[1] * down[1] + down[2] * down[2]).sqrt();
+    let a: [f64; 3] = std::array::from_fn(|i| {
+        solid.centre[i]
+            + s * half_height * axis[i]
+            + if dn > 1e-12 {
+                radius * down[i] / dn
+            } else {
+                0.0
+            }
+    });
+    Pair {
+        body: body.to_string(),
+        obstacle: "table".into(),
+        clearance: c,
+        a,
+        b: [a[0], a[1], table],
+    }
+}
+
+impl<'a> Geometry<'a> {
+    pub(crate) fn new(mov: &'a Mov, robot: &'a Robot, table: f64) -> Self {
+        let idle_arm = match mov.arm {
+            Arm::Left => Arm::Right,
+            Arm::Right => Arm::Left,
+        };
+        let model = robot.arm(idle_arm);
+        let idle = [true, false]
+            .map(|declared| bodies(model, &mov.idle, mov.idle_carried.as_ref(), declared));
+        let idle_object_exempt = contact_object(mov, robot, idle_arm)
+            .is_some_and(|c| mov.idle_carried.as_ref().map(|h| &h.name) == Some(&c.0));
+        Self {
+            mov,
+            robot,
+            table,
+            scene: mov
+                .scene
+                .iter()
+                .map(|(name, e, r)| (name.as_str(), e.prepared(), r.as_deref()))
+                .collect(),
+            idle,
+            idle_object_exempt,
+        }
+    }
+
+    /// The pairs of `body` against the torso, the table and the scene; `idle` says it is the
+    /// idle arm's (at rest; an object it has just placed touches its fingers), else the
+    /// moving arm's (the grasped object is measured against its contact schedule; a carried
+    /// object is not an obstacle of the support it is placed on).
+    fn fixed_pairs(&self, body: &Body, idle: bool, f: &mut dyn FnMut(Pair)) {
+        let torso = &self.robot.torso;
+        let exempt = |reason: Option<&str>, carried: bool| match reason {
+            Some("placed") => idle,
+            Some("grasped") => !idle,
+            Some("support") => !idle && carried,
+            _ => false,
+        };
+        match body {
+            Body::Sphere {
+                name,
+                centre: p,
+                radius: r,
+                carried,
+            } => {
+                f(torso_pair(torso, name, *p, *r));
+                if !*carried {
+                    f(sphere_pair(
+                        name,
+                        "table",
+                        *p,
+                        *r,
+                        p[2] - r - self.table,
+                        [p[0], p[1], self.table],
+                    ));
+                }
+                for (oname, e, reason) in &self.scene {
+                    if !exempt(*reason, *carried) {
+                        let c = e.exact_clearance(*p, *r);
+                        f(sphere_pair(name, oname, *p, *r, c, e.closest_point(*p)));
+                    }
+                }
+            }
+            Body::Held {
+                name,
+                solid,
+                table_only: true,
+            } => f(held_table_pair(name, solid, self.table)),
+            Body::Held { name, solid, .. } => {
+                let mut t = solid_pair(name, "torso", &Shadow(solid), &TorsoSection(torso));
+                t.a[2] = solid.centre[2];
+                t.b[2] = solid.centre[2];
+                f(t);
+                f(held_table_pair(name, solid, self.table));
+                for (oname, e, reason) in &self.scene {
+                    if !exempt(*reason, true) {
+                        f(solid_pair(name, oname, solid, e));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The pairs of the idle arm and what it holds, at rest (the same at every sample).
+    pub(crate) fn idle_pairs(&self, declared: bool, f: &mut dyn FnMut(Pair)) {
+        for b in &self.idle[usize::from(!declared)] {
+            self.fixed_pairs(b, true, f);
+        }
+    }
+
+    /// The pairs of the moving arm and what it carries at posture `q`: against the torso, the
+    /// table, the scene and the idle arm with what it holds.
+    pub(crate) fn moving_pairs(
+        &self,
+        q: &[f64; N_JOINTS],
+        declared: bool,
+        f: &mut dyn FnMut(Pair),
+    ) {
+        let model = self.robot.arm(self.mov.arm);
+        for body in bodies(model, q, self.mov.carried.as_ref(), declared) {
+            self.fixed_pairs(&body, false, f);
+            if matches!(
+                body,
+                Body::Held {
+                    table_only: true,
+                    ..
+                }
+            ) {
+                continue;
+            }
+            for other in &self.idle[usize::from(!declared)] {
+                if matches!(
+                    other,
+                    Body::Held {
+                        table_only: true,
+                        ..
+                    }
+                ) {
+                    continue;
+                }
+                let held_other = !matches!(other, Body::Sphere { carried: false, .. });
+                if held_other && self.idle_object_exempt {
+                    continue;
+                }
+                f(match (&body, other) {
+                    (
+                        Body::Sphere {
+                            name,
+                            centre: p,
+                            radius: r,
+                            ..
+                        },
+                        Body::Sphere {
+                            name: on,
+                            centre: op,
+                            radius: or,
+                            ..
+                        },
+                    ) => {
+                        let d = ((p[0] - op[0]).powi(2)
+                            + (p[1] - op[1]).powi(2)
+                            + (p[2] - op[2]).powi(2))
+                        .sqrt();
+                        let l = d.max(1e-12);
+                        let b = std::array::from_fn(|i| op[i] + or * (p[i] - op[i]) / l);
+                        sphere_pair(name, on, *p, *r, d - r - or, b)
+                    }
+                    (
+                        Body::Sphere {
+                            name,
+                            centre: p,
+                            radius: r,
+                            ..
+                        },
+                        Body::Held {
+                            name: on, solid, ..
+                        },
+                    ) => {
+                        let c = solid.exact_clearance(*p, *r);
+                        sphere_pair(name, on, *p, *r, c, solid.closest_point(*p))
+                    }
+                    (
+                        Body::Held { name, solid, .. },
+                        Body::Sphere {
+                            name: on,
+                            centre,
+                            radius,
+                            ..
+                        },
+                    ) => solid_pair(
+                        name,
+                        on,
+                        solid,
+                        &Ball {
+                            centre: *centre,
+                            radius: *radius,
+                        },
+                    ),
+                    (
+                        Body::Held { name, solid, .. },
+                        Body::Held {
+                            name: on,
+                            solid: os,
+                            ..
+                        },
+                    ) => solid_pair(name, on, solid, os),
+                });
+            }
+        }
+    }
+}
+
+/// The bodies of an arm at `q`: its 15 spheres, then what it holds, as its cylinder
+/// (`declared`) or as the planner's spheres.
+fn bodies<'c>(
+    model: &robot_model::ArmModel,
+    q: &[f64; N_JOINTS],
+    carried: Option<&'c Carried>,
+    declared: bool,
+) -> Vec<Body<'c>> {
+    let side = model.arm.key();
+    let pose = model.forward(q);
+    let mut out: Vec<Body> = (0..robot_model::N_SPHERES)
+        .map(|k| Body::Sphere {
+            name: format!("{side}.{}", SPHERE_NAMES[k]),
+            centre: pose.spheres[k],
+            radius: pose.radii[k],
+            carried: false,
+        })
+        .collect();
+    if let Some(c) = carried {
+        let (centre, axis, radius, half) = c.cylinder;
+        out.push(Body::Held {
+            name: &c.name,
+            solid: held_cylinder(&pose.frames[7], centre, axis, radius, half),
+            table_only: !declared,
+        });
+        if !declared {
+            for (i, p) in c.local.iter().enumerate() {
+                out.push(Body::Sphere {
+                    name: format!("{}#{}", c.name, i + 1),
+                    centre: pose.frames[7].apply_f64(*p),
+                    radius: c.radius,
+                    carried: true,
+                });
+            }
+        }
+    }
+    out
+}
+
 fn check_movement(
     mov: &Mov,
     robot: &Robot,
@@ -917,28 +1290,12 @@ fn check_movement(
         0.0,
         &mut margin,
     );
-    let idle = arm_spheres(idle_model, &mov.idle, mov.idle_carried.as_ref());
-    let scene: Vec<_> = mov
-        .scene
-        .iter()
-        .map(|(name, e, r)| (name, e.prepared(), r.as_deref()))
-        .collect();
-    // The idle arm and what it holds against the torso, the table and the scene (issue 12,
-    // item 1): at rest, so the same pairs at every sample; an object it has just placed
-    // touches its fingers.
-    let mut idle_pairs: Vec<(String, String, f64)> = Vec::new();
-    for (name, p, r, _) in &idle {
-        idle_pairs.push((
-            name.clone(),
-            "torso".into(),
-            torso_clearance(&robot.torso, *p, *r),
-        ));
-        idle_pairs.push((name.clone(), "table".into(), p[2] - r - table));
-        for (oname, e, reason) in &scene {
-            if reason.as_deref() != Some("placed") {
-                idle_pairs.push((name.clone(), (*oname).clone(), e.exact_clearance(*p, *r)));
-            }
-        }
+    // Every pair but the contact's, with the held objects as their cylinders (`declared`) and
+    // as the planner's spheres: the idle arm's at rest once, the moving arm's per sample.
+    let geometry = Geometry::new(mov, robot, table);
+    let mut idle_pairs: [Vec<Pair>; 2] = [Vec::new(), Vec::new()];
+    for (k, declared) in [true, false].into_iter().enumerate() {
+        geometry.idle_pairs(declared, &mut |p| idle_pairs[k].push(p));
     }
     // The grasp or release: the object's own solid replaces its spheres in the idle hand; the
     // contact posture fixes how deep each finger sphere may end (or start) in it.
@@ -991,6 +1348,7 @@ fn check_movement(
     }
     let t0 = mov.segs[0].t_start;
     let mut best: Option<MinClearance> = None;
+    let mut best_model: Option<MinClearance> = None;
     let mut samples = 0;
     let (mut pos_err, mut ori_err): (Option<f64>, Option<f64>) = (None, None);
     for (s, seg) in mov.segs.iter().enumerate() {
@@ -1003,10 +1361,6 @@ fn check_movement(
             let t = seg.t_start - t0 + tau * seg.td;
             let q = seg.posture(tau);
             check_joints(&mut rec, model, mov.arm.key(), &q, t, &mut margin);
-            // The idle hand's object that this movement grasps or releases is measured as
-            // its solid below.
-            let idle_object_exempt = contact.is_some()
-                && mov.idle_carried.as_ref().map(|c| &c.name) == contact.as_ref().map(|c| &c.0);
             let spheres = arm_spheres(model, &q, mov.carried.as_ref());
             if let (Some((oname, solid, _)), Some(sch), Some(cc)) =
                 (&contact, &schedule, contact_check.as_mut())
@@ -1033,47 +1387,38 @@ fn check_movement(
                     }
                 }
             }
-            let mut pair = |sphere: &str, obstacle: &str, c: f64| {
-                if best.as_ref().is_none_or(|b| c < b.clearance) {
-                    best = Some(MinClearance {
-                        clearance: c,
+            let see = |p: &Pair, best: &mut Option<MinClearance>| {
+                if best.as_ref().is_none_or(|b| p.clearance < b.clearance) {
+                    *best = Some(MinClearance {
+                        clearance: p.clearance,
                         time: t,
-                        sphere: sphere.to_string(),
-                        obstacle: obstacle.to_string(),
+                        sphere: p.body.clone(),
+                        obstacle: p.obstacle.clone(),
                     });
                 }
-                if c < -PENETRATION_TOLERANCE {
-                    let what = format!("sphere `{sphere}` into `{obstacle}`");
-                    rec.record(t, ViolationKind::Collision, what, -c);
+            };
+            // The declared shapes decide; the planner's model is reported beside them.
+            let mut declared = |p: Pair| {
+                see(&p, &mut best);
+                if p.clearance < -PENETRATION_TOLERANCE {
+                    let what = format!("`{}` into `{}`", p.body, p.obstacle);
+                    let what = if p.body.contains('.') || p.body.contains('#') {
+                        format!("sphere {what}")
+                    } else {
+                        format!("held object {what} (depth: a lower bound)")
+                    };
+                    rec.record(t, ViolationKind::Collision, what, -p.clearance);
                 }
             };
-            for (sphere, obstacle, c) in &idle_pairs {
-                pair(sphere, obstacle, *c);
+            for p in &idle_pairs[0] {
+                declared(p.clone());
             }
-            for (name, p, r, is_carried) in spheres {
-                pair(&name, "torso", torso_clearance(&robot.torso, p, r));
-                pair(&name, "table", p[2] - r - table);
-                for (oname, e, reason) in &scene {
-                    let exempt = match *reason {
-                        // Measured against its contact schedule above.
-                        Some("grasped") => true,
-                        Some("support") => is_carried,
-                        _ => false,
-                    };
-                    if !exempt {
-                        pair(&name, oname, e.exact_clearance(p, r));
-                    }
-                }
-                for (iname, ip, ir, idle_is_carried) in &idle {
-                    if *idle_is_carried && idle_object_exempt {
-                        continue;
-                    }
-                    let d =
-                        ((p[0] - ip[0]).powi(2) + (p[1] - ip[1]).powi(2) + (p[2] - ip[2]).powi(2))
-                            .sqrt();
-                    pair(&name, iname, d - r - ir);
-                }
+            geometry.moving_pairs(&q, true, &mut declared);
+            let mut modelled = |p: Pair| see(&p, &mut best_model);
+            for p in &idle_pairs[1] {
+                modelled(p.clone());
             }
+            geometry.moving_pairs(&q, false, &mut modelled);
         }
         if let Some(tg) = &seg.target {
             let t = seg.t_start - t0 + seg.td;
@@ -1111,6 +1456,7 @@ fn check_movement(
         arm: mov.arm.key().to_string(),
         samples,
         min_clearance: best,
+        model_min_clearance: best_model,
         position_error: pos_err,
         orientation_error_deg: ori_err,
         joint_margin: margin,
@@ -1134,18 +1480,21 @@ impl fmt::Display for CheckReport {
         )?;
         writeln!(
             f,
-            "{:>3} {:<22} {:<5} {:>7} {:>10} {:>7} {:<22} {:<24} {:>8} {:>8} {:>9}",
+            "{:>3} {:<22} {:<5} {:>7} {:>10} {:>7} {:<22} {:<24} {:>8} {:>8} {:>9} {:>10} {:<22} {:<24}",
             "#",
             "movement",
             "arm",
             "samples",
             "min cl mm",
             "at t s",
-            "sphere",
+            "body",
             "obstacle",
             "pos mm",
             "ori deg",
-            "margin deg"
+            "margin deg",
+            "model mm",
+            "model body",
+            "model obstacle"
         )?;
         for m in &self.movements {
             let (c, t, s, o) = match &m.min_clearance {
@@ -1157,9 +1506,17 @@ impl fmt::Display for CheckReport {
                 ),
                 None => ("-".into(), "-".into(), "-".into(), "-".into()),
             };
+            let (mc, ms, mo) = match &m.model_min_clearance {
+                Some(b) => (
+                    format!("{:.3}", b.clearance),
+                    b.sphere.clone(),
+                    b.obstacle.clone(),
+                ),
+                None => ("-".into(), "-".into(), "-".into()),
+            };
             writeln!(
                 f,
-                "{:>3} {:<22} {:<5} {:>7} {:>10} {:>7} {:<22} {:<24} {:>8} {:>8} {:>9.3}",
+                "{:>3} {:<22} {:<5} {:>7} {:>10} {:>7} {:<22} {:<24} {:>8} {:>8} {:>9.3} {:>10} {:<22} {:<24}",
                 m.index,
                 m.name,
                 m.arm,
@@ -1170,7 +1527,10 @@ impl fmt::Display for CheckReport {
                 o,
                 opt(m.position_error, 4),
                 opt(m.orientation_error_deg, 4),
-                m.joint_margin.to_degrees()
+                m.joint_margin.to_degrees(),
+                mc,
+                ms,
+                mo
             )?;
         }
         if self.passed() {

@@ -117,8 +117,46 @@ impl SphereRows for TableRows {
     }
     #[inline]
     fn row<S: Scalar>(&self, p: &[Vec3<S>], k: usize) -> S {
+        let n = robot_model::N_SPHERES;
+        if let Some(o) = self.kin.carried.as_ref().filter(|o| k >= n && o.count >= 2) {
+            // A held cylinder against the table: its lowest point (issue 11), from the outer
+            // sphere centres, which lie on its axis `2 half_span` apart; one row (the first
+            // sphere's), the others constant.
+            if k > n {
+                return S::cst(-1.0);
+            }
+            let (a, b) = (p[n][2], p[n + o.count - 1][2]);
+            return held_table_row(a, b, o, self.margin, self.height);
+        }
         table_row(&p[k], self.kin.radii()[k] + self.margin, self.height)
     }
+}
+
+/// Smoothing of the held cylinder's table row (dimensionless, on the axis' z component): the
+/// row uses `sqrt(a_z^2 + e^2)` for `|a_z|` and `sqrt(1 - a_z^2 + e^2)` for `sqrt(1 - a_z^2)`,
+/// each at most `e` larger, so that the row is smooth where the axis is upright or level and
+/// puts the cylinder at most `(h + r) e` higher than it is (0.215 mm for the column of 340 by
+/// 90 mm): conservative. A choice of this project.
+pub const HELD_TABLE_SMOOTHING: f64 = 1e-3;
+
+/// The table row of a held cylinder (mm, `<= 0` clear) whose outer covering spheres' centres
+/// have the heights `za` and `zb`: its lowest point is `h |a_z| + r sqrt(1 - a_z^2)` below its
+/// centre (`(za + zb) / 2`), with `a_z = (zb - za) / (2 half_span)`, smoothed
+/// ([`HELD_TABLE_SMOOTHING`]).
+pub fn held_table_row<S: Scalar>(
+    za: S,
+    zb: S,
+    o: &robot_model::CarriedObject,
+    margin: f64,
+    height: f64,
+) -> S {
+    let e2 = HELD_TABLE_SMOOTHING * HELD_TABLE_SMOOTHING;
+    let az = (zb - za) * (0.5 / o.half_span);
+    let centre = (za + zb) * 0.5;
+    let low = centre
+        - (az * az + e2).sqrt() * o.half_height
+        - (-(az * az) + (1.0 + e2)).sqrt() * o.cylinder_radius;
+    -low + (height + margin)
 }
 
 impl SphereRows for ObstacleRows {

@@ -18,9 +18,12 @@ use backends::{Solver, Start};
 use nlp_core::Problem;
 use robot_model::{Arm, CarriedObject, Frame, N_JOINTS};
 
-/// Number of spheres a carried cylinder is modelled with (aros-facts.md: "the carried column as
-/// 5 spheres of radius 45 on its axis").
-const CARRIED_SPHERES: usize = 5;
+/// The most spheres a carried cylinder is covered with (issue 11: the count in 1..=this with the
+/// smallest largest excess, [`CarriedObject::covering`]; the cap is the expression
+/// vocabulary's `object1..object5`). aros-facts.md's model, "the carried column as 5 spheres
+/// of radius 45 on its axis", lies inside the column (12.6 mm short of its surface between two
+/// spheres); the covering contains it.
+const CARRIED_SPHERES: usize = crate::expr::MAX_OBJECT_SPHERES;
 
 /// A screened solution is accepted when no row of the full problem is violated by more than
 /// this (the backends' default feasibility tolerance of their recheck).
@@ -106,7 +109,7 @@ fn carried_out(name: &str, h: &Hold) -> CarriedOut {
         cylinder: HeldCylinderOut {
             centre: h.spheres.centre,
             axis: h.spheres.axis,
-            radius: h.spheres.radius,
+            radius: h.spheres.cylinder_radius,
             half_height: h.spheres.half_height,
         },
     }
@@ -603,7 +606,7 @@ fn target_out(t: &PoseTarget) -> TargetOut {
     }
 }
 
-/// The object's spheres in the hand frame 7 of posture `frame7`, for an object whose centre and
+/// The object's covering spheres in the hand frame 7 of posture `frame7`, for an object whose centre and
 /// axis in W are given.
 fn carried_spheres(
     obj: &SceneObject,
@@ -630,7 +633,7 @@ fn carried_spheres(
         dot(&frame7.y, &axis),
         dot(&frame7.z, &axis),
     ];
-    Ok(CarriedObject::cylinder(
+    Ok(CarriedObject::covering(
         d,
         h,
         CARRIED_SPHERES,
@@ -829,6 +832,31 @@ impl Planner<'_> {
                 .map(|o| (o.object.name.clone(), o.object.shape.clone()))
                 .collect();
             let (torso, table) = (&robot.torso, robot.table_height);
+            // What the arm holds against the table: its cylinder's lowest point (exact).
+            let frame7 = robot.arm(arm).forward(&world.posture[slot(arm)]).frames[7];
+            for i in world.held_by(arm) {
+                if let Some(h) = world.hold(i, arm) {
+                    let s = h.spheres.solid(&frame7);
+                    let r = &s.rotation;
+                    let c = robot_model::convex::cylinder_above_plane(
+                        s.centre,
+                        [r[0][2], r[1][2], r[2][2]],
+                        h.spheres.cylinder_radius,
+                        h.spheres.half_height,
+                        table,
+                    );
+                    if c < -crate::check::PENETRATION_TOLERANCE {
+                        return Err(PlanError::RestCollision {
+                            movement: index,
+                            name: mv.name.clone(),
+                            arm: arm.key(),
+                            sphere: world.objects[i].object.name.clone(),
+                            obstacle: "the table top".into(),
+                            depth: -c,
+                        });
+                    }
+                }
+            }
             let found = crate::check::deepest_penetration(
                 torso,
                 table,

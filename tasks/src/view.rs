@@ -22,11 +22,10 @@
 //! ([`Shapes::from_scenario_file`]; `bimanual plan` passes it, `bimanual view --scenario`) the
 //! declared shapes are also checked against the plan's.
 
-use crate::check::{parse_plan, torso_clearance, Carried, MalformedPlan, Mov, GRASP_TAU};
+use crate::check::{parse_plan, Carried, Geometry, MalformedPlan};
 use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
-use robot_model::distance::point_ellipsoid;
-use robot_model::{euler_rotation, Arm, ArmModel, Frame, Robot, N_JOINTS, N_SPHERES};
+use robot_model::{euler_rotation, Arm, ArmModel, Frame, Robot, N_JOINTS};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -486,125 +485,24 @@ fn colour_of(name: &str, i: usize) -> String {
         .to_string()
 }
 
-/// A sphere for the clearance search: name, centre, radius, whether it is a held object's.
-struct Ball {
-    name: String,
-    p: [f64; 3],
-    r: f64,
-    carried: bool,
-}
-
-fn balls(model: &ArmModel, arm: Arm, q: &[f64; N_JOINTS], held: Option<&Carried>) -> Vec<Ball> {
-    let pose = model.forward(q);
-    let mut out: Vec<Ball> = (0..N_SPHERES)
-        .map(|k| Ball {
-            name: format!("{}.{}", arm.key(), SPHERE_NAMES[k]),
-            p: pose.spheres[k],
-            r: pose.radii[k],
-            carried: false,
-        })
-        .collect();
-    if let Some(c) = held {
-        for (i, l) in c.local.iter().enumerate() {
-            out.push(Ball {
-                name: format!("{}#{}", c.name, i + 1),
-                p: pose.frames[7].apply_f64(*l),
-                r: c.radius,
-                carried: true,
+/// The smallest clearance of the moving arm and what it carries at posture `q` (a held object
+/// as its cylinder), by [`crate::check`]'s pairs and exemptions (`check::Geometry`): the
+/// object being grasped or released is left out (`check` measures it against its contact
+/// schedule), so are a support for the held object and the idle hand's object in a hand-over.
+fn clearance(geometry: &Geometry, q: &[f64; N_JOINTS], t: f64) -> Option<ClearanceView> {
+    let mut best: Option<ClearanceView> = None;
+    geometry.moving_pairs(q, true, &mut |p| {
+        if best.as_ref().is_none_or(|x| p.clearance < x.value) {
+            best = Some(ClearanceView {
+                value: p.clearance,
+                sphere: p.body,
+                obstacle: p.obstacle,
+                a: rp(p.a),
+                b: rp(p.b),
+                t,
             });
         }
-    }
-    out
-}
-
-/// The smallest clearance of the moving arm (and what it carries) at posture `q`, in
-/// segment `s` at normalised time `tau`, with the exemptions of [`crate::check`]: a `grasped`
-/// object in the last segment above [`GRASP_TAU`], a `support` object for the carried spheres,
-/// the idle hand's object where it is `grasped` (same rule) or `released` (first segment below
-/// `1 - GRASP_TAU`).
-fn clearance(
-    mov: &Mov,
-    robot: &Robot,
-    table: f64,
-    q: &[f64; N_JOINTS],
-    s: usize,
-    tau: f64,
-    t: f64,
-) -> Option<ClearanceView> {
-    let idle_arm = other(mov.arm);
-    let idle = balls(
-        robot.arm(idle_arm),
-        idle_arm,
-        &mov.idle,
-        mov.idle_carried.as_ref(),
-    );
-    let grasp_exempt = s + 1 == mov.segs.len() && tau > GRASP_TAU;
-    let release_exempt = s == 0 && tau < 1.0 - GRASP_TAU;
-    let idle_object_exempt = match mov.idle_carried_reason.as_deref() {
-        Some("grasped") => grasp_exempt,
-        Some("released") => release_exempt,
-        _ => false,
-    };
-    let mut best: Option<ClearanceView> = None;
-    let mut consider = |ball: &Ball, obstacle: &str, value: f64, b: [f64; 3]| {
-        if best.as_ref().is_some_and(|x| x.value <= value) {
-            return;
-        }
-        let d = sub(b, ball.p);
-        let l = norm(d);
-        let a = if l > 1e-12 {
-            std::array::from_fn(|i| ball.p[i] + ball.r * d[i] / l)
-        } else {
-            ball.p
-        };
-        best = Some(ClearanceView {
-            value,
-            sphere: ball.name.clone(),
-            obstacle: obstacle.to_string(),
-            a: rp(a),
-            b: rp(b),
-            t,
-        });
-    };
-    let torso = &robot.torso;
-    for ball in balls(robot.arm(mov.arm), mov.arm, q, mov.carried.as_ref()) {
-        let p = ball.p;
-        let y = [p[0] - torso.centre[0], p[1] - torso.centre[1], 0.0];
-        let sp = point_ellipsoid([torso.semi_axes[0], torso.semi_axes[1], 1e12], y);
-        let b = [
-            torso.centre[0] + sp.point[0],
-            torso.centre[1] + sp.point[1],
-            p[2],
-        ];
-        consider(&ball, "torso", torso_clearance(torso, p, ball.r), b);
-        consider(&ball, "table", p[2] - ball.r - table, [p[0], p[1], table]);
-        for (name, e, reason) in &mov.scene {
-            let exempt = match reason.as_deref() {
-                Some("grasped") => grasp_exempt,
-                Some("support") => ball.carried,
-                _ => false,
-            };
-            if exempt {
-                continue;
-            }
-            let pe = e.prepared();
-            let b = pe.closest_point(p);
-            consider(&ball, name, pe.exact_clearance(p, ball.r), b);
-        }
-        for other in &idle {
-            if other.carried && idle_object_exempt {
-                continue;
-            }
-            let d = sub(p, other.p);
-            let l = norm(d);
-            let b = if l > 1e-12 {
-                std::array::from_fn(|i| other.p[i] + other.r * d[i] / l)
-            } else {
-                other.p
-            };
-            consider(&ball, &other.name, l - ball.r - other.r, b);
-        }
-    }
+    });
     best
 }
 
@@ -716,7 +614,7 @@ pub fn view_data(
                 )));
             }
         }
-        let (t0, span) = mov.span();
+        let (_, span) = mov.span();
         let mut prev = f64::NEG_INFINITY;
         for (i, &t) in raw.times.iter().enumerate() {
             if !t.is_finite() || t < prev {
@@ -738,21 +636,13 @@ pub fn view_data(
         let duration = span.max(raw.times[n - 1]);
         let first_frame = frames.len();
         let mut min_clearance: Option<ClearanceView> = None;
+        let geometry = Geometry::new(mov, robot, plan.table_height);
         for i in 0..n {
             let right = posture(&format!("{f}.right[{i}]"), &raw.right[i]).map_err(malformed)?;
             let left = posture(&format!("{f}.left[{i}]"), &raw.left[i]).map_err(malformed)?;
             let t = raw.times[i];
             let q = if mov.arm == Arm::Right { right } else { left };
-            // The segment of the sample: a boundary sample ends the earlier segment (as in
-            // check).
-            let s = mov
-                .segs
-                .iter()
-                .position(|g| t <= g.t_start - t0 + g.td + 1e-9)
-                .unwrap_or(mov.segs.len() - 1);
-            let g = &mov.segs[s];
-            let tau = ((t - (g.t_start - t0)) / g.td).clamp(0.0, 1.0);
-            let c = clearance(mov, robot, plan.table_height, &q, s, tau, t_seq + t);
+            let c = clearance(&geometry, &q, t_seq + t);
             if let Some(c) = &c {
                 if min_clearance.as_ref().is_none_or(|m| c.value < m.value) {
                     min_clearance = Some(c.clone());

@@ -208,3 +208,143 @@ fn plan_files_round_trip_and_errors_name_the_file() {
     assert!(e.to_string().contains("none.json"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Issue 11: a held column whose cylinder touches an obstacle between two of the spheres of
+/// the former inner model (5 spheres of radius 45 on its axis, 62.5 mm apart, 12.6 mm short of
+/// the surface midway): the former rows and the former check accept it, the covering rows and
+/// the check of the cylinder itself reject it.
+mod held_column_between_the_old_spheres {
+    use nlp_core::Block;
+    use robot_model::{Arm, CarriedObject, Robot, Solid};
+    use std::sync::Arc;
+    use tasks::check::{check_plan, ViolationKind};
+    use tasks::families::{CollisionRows, ObstacleRows, TableRows, TorsoRows};
+    use tasks::kin::{ArmKin, Layout};
+    use tasks::plan::{CarriedOut, HeldCylinderOut, ObjectOut};
+
+    /// The former model of the column: 5 spheres of radius 45, the outer ones flush with the
+    /// ends (half-span 125).
+    fn old_column(centre: [f64; 3]) -> CarriedObject {
+        CarriedObject {
+            centre,
+            axis: [1.0, 0.0, 0.0],
+            half_span: 125.0,
+            radius: 45.0,
+            count: 5,
+            cylinder_radius: 45.0,
+            half_height: 170.0,
+        }
+    }
+
+    const LOCAL: [f64; 3] = [-90.0, 0.0, 100.0];
+
+    /// A ball of radius 6 whose nearest point is 1 mm inside the column's side, midway between
+    /// the old spheres at 0 and 62.5 mm along the axis (x7), beside it along y7.
+    fn ball(robot: &Robot) -> Solid {
+        let f7 = robot.arm(Arm::Right).forward(&robot.right.home()).frames[7];
+        let c = f7.apply_f64([LOCAL[0] + 31.25, 50.0, LOCAL[2]]);
+        Solid::ellipsoid(c, [6.0; 3])
+    }
+
+    fn rows(robot: &Robot, carried: CarriedObject) -> Vec<f64> {
+        let home = robot.right.home();
+        let kin = Arc::new(ArmKin {
+            model: robot.right.clone(),
+            carried: Some(carried),
+            layout: Layout::Final {
+                hand: [home[7], home[8], home[9], home[10]],
+            },
+        });
+        let ns = kin.radii().len();
+        let block = CollisionRows {
+            torso: TorsoRows {
+                kin: kin.clone(),
+                torso: robot.torso.clone(),
+                margin: 0.0,
+                relaxed: false,
+            },
+            table: TableRows {
+                kin: kin.clone(),
+                height: robot.table_height,
+                margin: 0.0,
+            },
+            obstacles: Some(ObstacleRows {
+                kin,
+                obstacles: vec![ball(robot).prepared()],
+                exempt: vec![vec![false; ns]],
+                clearance: 5.0,
+                pairs: None,
+                relaxed: false,
+            }),
+            other: None,
+        };
+        let mut out = vec![0.0; 3 * ns];
+        block.eval(&[], &home[..7], &mut out);
+        // The obstacle rows of the object (after the torso's and the table's rows, and the
+        // arm's 15).
+        out[2 * ns + robot_model::N_SPHERES..].to_vec()
+    }
+
+    #[test]
+    fn the_rows_of_the_covering_reject_it() {
+        let robot = Robot::aros();
+        let old = rows(&robot, old_column(LOCAL));
+        assert_eq!(old.len(), 5);
+        assert!(old.iter().all(|&r| r < 0.0), "the old rows hold: {old:?}");
+        let cover = CarriedObject::covering(90.0, 340.0, 5, LOCAL, [1.0, 0.0, 0.0]).unwrap();
+        let new = rows(&robot, cover);
+        assert!(
+            new.iter().any(|&r| r > 0.0),
+            "a covering row fails: {new:?}"
+        );
+    }
+
+    #[test]
+    fn the_check_of_the_cylinder_rejects_it() {
+        let robot = Robot::aros();
+        let mut p = super::plan(super::GOOD, None);
+        let old = old_column(LOCAL);
+        let b = ball(&robot);
+        let obj = ObjectOut {
+            name: "ball".into(),
+            shape: "ellipsoid".into(),
+            centre: b.centre,
+            half_extents: [6.0; 3],
+            euler: [0.0; 3],
+        };
+        p.scene.push(obj.clone());
+        p.movements[0].scene.push(obj);
+        p.movements[0].idle_carried = Some(CarriedOut {
+            object: "column".into(),
+            arm: "right".into(),
+            local_centres: old.local_centres(),
+            radius: old.radius,
+            cylinder: HeldCylinderOut {
+                centre: LOCAL,
+                axis: old.axis,
+                radius: 45.0,
+                half_height: 170.0,
+            },
+        });
+        // The former check measured these spheres: all clear of the ball by more than 7 mm.
+        let f7 = robot.arm(Arm::Right).forward(&robot.right.home()).frames[7];
+        for c in old.sphere_centres(&f7) {
+            assert!(b.exact_clearance(c, 45.0) > 7.0);
+        }
+        let report = check_plan(&p, &robot).unwrap();
+        println!("{report}");
+        let v = report
+            .violations
+            .iter()
+            .find(|v| v.kind == ViolationKind::Collision && v.what.contains("`ball`"))
+            .expect("the held cylinder into the ball");
+        assert!(v.what.contains("held object `column`"), "{}", v.what);
+        // The depth reported is a lower bound of the true 1 mm, and not far below it.
+        assert!(v.amount <= 1.0 + 1e-9 && v.amount > 0.5, "{}", v.amount);
+        // No sphere collides with the ball: only the cylinder does.
+        assert!(!report
+            .violations
+            .iter()
+            .any(|v| v.what.contains("`ball`") && v.what.starts_with("sphere")));
+    }
+}

@@ -221,19 +221,55 @@ fn carried_column_spheres_follow_the_hand() {
         .hand
         .d_ho(robot.hand.grip_theta_from_diameter(90.0).unwrap());
     let column =
-        CarriedObject::cylinder(90.0, 340.0, 5, [-90.0, 0.0, d_ho], [1.0, 0.0, 0.0]).unwrap();
-    assert_eq!(column.radius, 45.0);
+        CarriedObject::covering(90.0, 340.0, 5, [-90.0, 0.0, d_ho], [1.0, 0.0, 0.0]).unwrap();
+    // 4 spheres cover the column with the smallest largest excess (19.4 mm beyond a cap;
+    // 3 give 27.3 mm beside the side, 5 give 22.4 mm beyond a cap).
+    assert_eq!(column.count, 4);
+    assert!((column.radius - 45f64.hypot(42.5)).abs() < 1e-12);
+    assert_eq!(column.cylinder_radius, 45.0);
     let pose = right.forward(&right.home());
     let c = column.sphere_centres(&pose.frames[7]);
-    assert_eq!(c.len(), 5);
-    // The middle sphere is at the column's centre: H - 90 x7 + d_HO z7.
+    assert_eq!(c.len(), 4);
+    // The centres are 42.5 and 127.5 mm either side of the column's centre,
+    // H - 90 x7 + d_HO z7, along x7.
     let (h, x7, z7) = (pose.palm(), pose.x7(), pose.z7());
     let centre: [f64; 3] = std::array::from_fn(|i| h[i] - 90.0 * x7[i] + d_ho * z7[i]);
-    assert!(max_diff(c[2], centre) < 1e-9);
-    // Ends 125 mm either side along x7.
-    let end: [f64; 3] = std::array::from_fn(|i| centre[i] + 125.0 * x7[i]);
-    assert!(max_diff(c[4], end) < 1e-9);
+    for (k, s) in [-127.5, -42.5, 42.5, 127.5].into_iter().enumerate() {
+        let want: [f64; 3] = std::array::from_fn(|i| centre[i] + s * x7[i]);
+        assert!(max_diff(c[k], want) < 1e-9);
+    }
+    // The spheres contain the cylinder: every point of a dense sample of its surface is in
+    // one of them; and no point of the spheres is farther from it than the largest excess.
+    let solid = column.solid(&pose.frames[7]);
+    let e = column.largest_excess();
+    for i in 0..=68 {
+        for j in 0..36 {
+            let a = std::f64::consts::TAU * j as f64 / 36.0;
+            let z = -170.0 + 5.0 * i as f64;
+            for rho in [0.0, 22.5, 45.0] {
+                let local = [-90.0 + z, rho * a.cos(), d_ho + rho * a.sin()];
+                let p = pose.frames[7].apply_f64(local);
+                assert!(c
+                    .iter()
+                    .any(|q| max_diff_norm(*q, p) <= column.radius + 1e-9));
+            }
+            for q in &c {
+                let dir = [
+                    a.cos() * (z / 170.0 * 3.0).sin(),
+                    a.sin(),
+                    (z / 170.0 * 3.0).cos(),
+                ];
+                let n = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+                let p: [f64; 3] = std::array::from_fn(|k| q[k] + column.radius * dir[k] / n);
+                assert!(solid.signed_distance(p) <= e + 1e-9);
+            }
+        }
+    }
     assert!(CarriedObject::cylinder(90.0, 340.0, 0, [0.0; 3], [1.0, 0.0, 0.0]).is_err());
     assert!(CarriedObject::cylinder(-1.0, 340.0, 5, [0.0; 3], [1.0, 0.0, 0.0]).is_err());
     assert!(CarriedObject::cylinder(90.0, 340.0, 5, [0.0; 3], [0.0; 3]).is_err());
+}
+
+fn max_diff_norm(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -1,5 +1,6 @@
 //! The crate's test suite, one binary: kinematics, derivatives, grip, geometry, loading.
 
+mod convex;
 mod derivatives;
 mod geometry;
 mod grip;
