@@ -556,16 +556,12 @@ pub fn view_data(
     for mov in &movs {
         for c in mov.carried.iter().chain(mov.idle_carried.iter()) {
             let k = *index.entry(c.name.clone()).or_insert_with(|| {
-                // Held throughout the plan: its cylinder from the spheres (radius, and the
-                // outer centres flush with the ends, as robot_model::CarriedObject::cylinder).
-                let half = match (c.local.first(), c.local.last()) {
-                    (Some(a), Some(b)) => 0.5 * norm(sub(*b, *a)) + c.radius,
-                    _ => c.radius,
-                };
+                // Held throughout the plan: its cylinder as the plan records it (`cylinder`).
+                let half = c.cylinder.3;
                 objects.push(ObjectView {
                     name: c.name.clone(),
                     shape: ShapeKind::Cylinder,
-                    semi_axes: [c.radius, c.radius, half],
+                    semi_axes: [c.cylinder.2, c.cylinder.2, half],
                     colour: colour_of(&c.name, objects.len()),
                     spheres: 0,
                     sphere_radius: 0.0,

@@ -463,3 +463,31 @@ fn the_hand_opens_wider_than_the_column_and_closes_onto_it() {
         assert!(m.max_aperture_tau < 1.0);
     }
 }
+
+#[test]
+fn check_measures_the_held_column_itself_and_the_planner_covers_it() {
+    let robot = robot_model::Robot::aros();
+    let plan = the_plan();
+    let report = tasks::check::check_plan(plan, &robot).unwrap();
+    assert!(report.passed(), "{report}");
+    // Movement 2 starts with the column standing on the table: its cylinder's lowest point,
+    // not a sphere's, touches the table top.
+    let m = report.movements[1].min_clearance.as_ref().unwrap();
+    assert_eq!(
+        (m.sphere.as_str(), m.obstacle.as_str()),
+        ("magenta_column", "table")
+    );
+    assert!(m.clearance.abs() < 1e-6 && m.time == 0.0, "{m:?}");
+    // The planner's covering spheres contain the cylinder: each is larger than the column's
+    // radius, and each movement's clearance against them is at most the cylinder's.
+    let c = plan.movements[1].carried.as_ref().unwrap();
+    assert_eq!(c.local_centres.len(), 4);
+    assert!(c.radius > c.cylinder.radius);
+    for mv in &report.movements {
+        let (a, b) = (
+            mv.min_clearance.as_ref().unwrap(),
+            mv.model_min_clearance.as_ref().unwrap(),
+        );
+        assert!(b.clearance <= a.clearance + 1e-9, "movement {}", mv.index);
+    }
+}
