@@ -6,15 +6,20 @@
 //! * each segment with a target ends with the grasp point `H + d_HO z7` within
 //!   [`POSITION_TOLERANCE`] mm of `x_tar` and `x7` within [`ORIENTATION_TOLERANCE_DEG`] degrees
 //!   of `z_tar`;
-//! * no collision, [`PENETRATION_TOLERANCE`] mm allowed: every sphere of the moving arm and of
-//!   what it carries, and at every sample also of the idle arm and what it holds (at rest at
-//!   `idle_posture`; against the torso, the table and the scene, but an object it has just
-//!   `placed`), (frame 7 applied to `carried.local_centres`) against the torso (exact
-//!   distance to the elliptic cylinder's boundary in the xy-plane, minus the radius), the table
-//!   (`z - r - h_table`, with the plan's `table_height`), every object of `movement.scene`
-//!   (the exact distance to the declared cylinder, box or ellipsoid,
-//!   [`robot_model::PreparedSolid::exact_clearance`]: issue 11) and the idle arm's spheres at
-//!   `idle_posture` with `idle_carried` (sphere against sphere).
+//! * no collision, [`PENETRATION_TOLERANCE`] mm allowed: every sphere of the moving arm and
+//!   the cylinder it carries, and at every sample also the idle arm and the cylinder it holds
+//!   (at rest at `idle_posture`; against the torso, the table and the scene, but an object it
+//!   has just `placed`), against the torso (exact distance to the elliptic cylinder's boundary
+//!   in the xy-plane, minus the radius), the table (`z - r - h_table`, with the plan's
+//!   `table_height`), every object of `movement.scene` (the exact distance to the declared
+//!   cylinder, box or ellipsoid, [`robot_model::PreparedSolid::exact_clearance`]: issue 11)
+//!   and the idle arm's spheres and held cylinder. A held object is its cylinder
+//!   (`carried.cylinder` placed by frame 7), measured by [`robot_model::convex`]: exactly
+//!   against a sphere and the table, by GJK against the torso's cross-section (its shadow),
+//!   the scene's solids and another held cylinder; an overlap of two solids is reported with a
+//!   lower bound of its depth. `Geometry` holds these pairs and exemptions for `check` and
+//!   the 3D view; each movement also gives its smallest clearance with held objects as the
+//!   planner's covering spheres (`carried.local_centres`, `model_min_clearance`).
 //!
 //! Exemptions (`movement.exempt`), as narrow as the contact: a `carried` object is never an
 //! obstacle (it moves with the hand); a `support` object is not an obstacle of the carried
@@ -233,7 +238,8 @@ pub struct MinClearance {
     pub clearance: f64,
     /// Time within the movement (s).
     pub time: f64,
-    /// The sphere, e.g. `left.f1_tip` or `magenta_column#3` (a carried object's).
+    /// The body: a sphere, e.g. `left.f1_tip`, a held object's cylinder (`magenta_column`) or,
+    /// in `model_min_clearance`, one of its covering spheres (`magenta_column#3`).
     pub sphere: String,
     /// The obstacle: `torso`, `table`, a scene object, or an idle arm sphere (`right.elbow`).
     pub obstacle: String,
