@@ -1,6 +1,6 @@
 //! A finite-difference checker for the derivative drivers.
 
-use crate::{hessian_weighted, jacobian, values, BlockFn};
+use crate::{hessian_weighted_ff, jacobian, values, BlockFn};
 
 /// Settings of [`check_block`].
 #[derive(Clone, Debug)]
@@ -62,8 +62,9 @@ impl WorstEntry {
 pub struct DerivativeCheck {
     /// The worst Jacobian entry, against central differences of the values.
     pub jacobian: WorstEntry,
-    /// The worst entry of the weighted Hessian, against central differences of the exact
-    /// gradient of `sum_j w_j out_j` (the gradient is itself checked by the Jacobian part).
+    /// The worst entry of the weighted Hessian (by [`crate::hessian_weighted_ff`], as the
+    /// model computes it), against central differences of the exact gradient of
+    /// `sum_j w_j out_j` (the gradient is itself checked by the Jacobian part).
     pub hessian: WorstEntry,
     /// Whether both are within the tolerances.
     pub passed: bool,
@@ -96,7 +97,7 @@ pub fn check_block<F: BlockFn + ?Sized>(
     let mut jac = vec![0.0; r * k];
     jacobian(f, x, &mut vals, &mut jac);
     let mut hess = vec![0.0; k * k];
-    hessian_weighted(f, x, w, &mut hess);
+    hessian_weighted_ff(f, x, w, &mut hess);
 
     let mut xp = x.to_vec();
     let mut plus = vec![0.0; r];

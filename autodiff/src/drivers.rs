@@ -1,4 +1,11 @@
 //! Derivative drivers: values, dense Jacobians and weighted Hessians of one block.
+//!
+//! Every dual-number width a driver can choose compiles the block's code once more (in the
+//! crate that defines the block), so the widths are few (issue 13, item 5): exact widths up to
+//! [`EXACT_WIDTHS`] inputs (the planner's blocks read 7 or 9), one width of
+//! [`MAX_STATIC_INPUTS`] for 10 to 16 inputs, and chunks above. Per block type that is 21
+//! instantiations on the model's path ([`jacobian`], [`hessian_weighted_ff`]), against 41
+//! before (12 Jacobian widths, 16 forward-over-forward rows, 13 `Dual2` widths for the check).
 
 use crate::BlockFn;
 use num_dual::{Dual2SVec64, DualSVec64, HyperDualSVec64};
@@ -6,6 +13,11 @@ use num_dual::{Dual2SVec64, DualSVec64, HyperDualSVec64};
 /// Up to this many inputs a block is differentiated in a single forward pass; above it the
 /// inputs are seeded in chunks.
 pub const MAX_STATIC_INPUTS: usize = 16;
+
+/// Up to this many inputs (the planner's bounce problems read 9: 7 arm joints and 2 hand
+/// joints) the dual width is the number of inputs; from `EXACT_WIDTHS + 1` to
+/// [`MAX_STATIC_INPUTS`] it is [`MAX_STATIC_INPUTS`], the unused directions seeded with zero.
+pub const EXACT_WIDTHS: usize = 9;
 
 /// Width of one chunk of the cross Hessian for blocks with more than [`MAX_STATIC_INPUTS`] inputs.
 const HESS_CHUNK: usize = 8;
@@ -40,9 +52,6 @@ pub fn jacobian<F: BlockFn + ?Sized>(f: &F, x: &[f64], vals: &mut [f64], jac: &m
         7 => pass!(7),
         8 => pass!(8),
         9 => pass!(9),
-        10 => pass!(10),
-        11 | 12 => pass!(12),
-        13..=16 => pass!(16),
         _ => {
             let mut start = 0;
             while start < k {
@@ -87,7 +96,11 @@ fn jac_pass<F: BlockFn + ?Sized, const N: usize>(
 }
 
 /// The weighted Hessian `h = sum_j w[j] * d2 out_j / dx2` of a block, dense `k x k`, row-major
-/// and symmetric. `w` has one weight per output. `h` is overwritten.
+/// and symmetric, in one `Dual2SVec64` pass (cross blocks of `HyperDualSVec64<8, 8>` above
+/// [`MAX_STATIC_INPUTS`] inputs). `w` has one weight per output. `h` is overwritten.
+///
+/// The reference for [`hessian_weighted_ff`], which the model uses; nothing on the model's
+/// path calls it, so a block is compiled at these widths only where this is called.
 pub fn hessian_weighted<F: BlockFn + ?Sized>(f: &F, x: &[f64], w: &[f64], h: &mut [f64]) {
     let k = x.len();
     debug_assert_eq!(h.len(), k * k);
@@ -108,41 +121,36 @@ pub fn hessian_weighted<F: BlockFn + ?Sized>(f: &F, x: &[f64], w: &[f64], h: &mu
         7 => pass!(7),
         8 => pass!(8),
         9 => pass!(9),
-        10 => pass!(10),
-        11 | 12 => pass!(12),
-        13..=16 => pass!(16),
-        _ => {
-            let chunks = k.div_ceil(HESS_CHUNK);
-            for a in 0..chunks {
-                for b in a..chunks {
-                    hess_cross_pass(f, x, w, a * HESS_CHUNK, b * HESS_CHUNK, h);
-                }
-            }
-        }
+        10..=16 => pass!(16),
+        _ => hess_chunked(f, x, w, h),
     }
 }
 
-/// [`hessian_weighted`] by forward over forward: `k` passes, pass `a` a
-/// `HyperDualSVec64<1, a + 1>` seeding input `a` in the first direction and inputs `0..=a` in
-/// the second, which gives the lower triangle of row `a` of the Hessian (written to both
-/// triangles). Above [`MAX_STATIC_INPUTS`] inputs it is [`hessian_weighted`].
+/// [`hessian_weighted`] by forward over forward: one pass per row `a` of the lower triangle, a
+/// `HyperDualSVec64<1, N>` seeding input `a` in the first direction and inputs `0..N` in the
+/// second (`N = a + 1` up to [`EXACT_WIDTHS`], [`MAX_STATIC_INPUTS`] above), which gives row
+/// `a` of the Hessian up to its diagonal (written to both triangles). Above
+/// [`MAX_STATIC_INPUTS`] inputs, cross blocks of `HyperDualSVec64<8, 8>`.
 pub fn hessian_weighted_ff<F: BlockFn + ?Sized>(f: &F, x: &[f64], w: &[f64], h: &mut [f64]) {
     let k = x.len();
     debug_assert_eq!(h.len(), k * k);
-    if k > MAX_STATIC_INPUTS {
-        return hessian_weighted(f, x, w, h);
-    }
     h.fill(0.0);
+    if k > MAX_STATIC_INPUTS {
+        return hess_chunked(f, x, w, h);
+    }
     for a in 0..k {
-        macro_rules! row {
-            ($($n:literal)*) => {
-                match a + 1 {
-                    $($n => hess_row_pass::<F, $n>(f, x, w, a, h),)*
-                    _ => unreachable!(),
-                }
-            };
+        match a + 1 {
+            1 => hess_row_pass::<F, 1>(f, x, w, a, h),
+            2 => hess_row_pass::<F, 2>(f, x, w, a, h),
+            3 => hess_row_pass::<F, 3>(f, x, w, a, h),
+            4 => hess_row_pass::<F, 4>(f, x, w, a, h),
+            5 => hess_row_pass::<F, 5>(f, x, w, a, h),
+            6 => hess_row_pass::<F, 6>(f, x, w, a, h),
+            7 => hess_row_pass::<F, 7>(f, x, w, a, h),
+            8 => hess_row_pass::<F, 8>(f, x, w, a, h),
+            9 => hess_row_pass::<F, 9>(f, x, w, a, h),
+            _ => hess_row_pass::<F, MAX_STATIC_INPUTS>(f, x, w, a, h),
         }
-        row!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
     }
 }
 
@@ -204,6 +212,17 @@ fn hess_pass<F: BlockFn + ?Sized, const N: usize>(f: &F, x: &[f64], w: &[f64], h
                     h[r * k + c] += wj * v2[(r, c)];
                 }
             }
+        }
+    }
+}
+
+/// The weighted Hessian of a block of more than [`MAX_STATIC_INPUTS`] inputs by cross blocks
+/// of [`HESS_CHUNK`] inputs (`h` zero on entry).
+fn hess_chunked<F: BlockFn + ?Sized>(f: &F, x: &[f64], w: &[f64], h: &mut [f64]) {
+    let chunks = x.len().div_ceil(HESS_CHUNK);
+    for a in 0..chunks {
+        for b in a..chunks {
+            hess_cross_pass(f, x, w, a * HESS_CHUNK, b * HESS_CHUNK, h);
         }
     }
 }

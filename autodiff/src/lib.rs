@@ -5,15 +5,18 @@
 //!
 //! * [`values`] evaluates in plain `f64`;
 //! * [`jacobian`] computes the dense `r x k` Jacobian of a block in one forward pass with a
-//!   static-size vector dual (`DualSVec64<N>`), choosing `N` at run time from the number of inputs
-//!   (chunks of 16 inputs per pass above that);
+//!   static-size vector dual (`DualSVec64<N>`), choosing `N` at run time: the number of inputs up
+//!   to [`EXACT_WIDTHS`] (9), 16 from 10 to 16 inputs, chunks of 16 inputs per pass above that
+//!   (each width compiles every block once more: the widths are few, issue 13);
 //! * [`hessian_weighted`] computes `sum_j w_j * d2 g_j / dx2`, the piece of the Hessian of a
 //!   Lagrangian that one block contributes, with `Dual2SVec64<N>` (cross blocks of
 //!   `HyperDualSVec64<8, 8>` above 16 inputs);
 //! * [`hessian_weighted_ff`] computes the same by forward over forward, one
-//!   `HyperDualSVec64<1, a + 1>` pass per row `a` of the lower triangle: about 1.5x faster than
-//!   `Dual2SVec64<9>` on a 9-input chain, equal to 1e-12; `nlp-core` uses it (issue 6);
-//! * [`check_block`] compares both against central finite differences.
+//!   `HyperDualSVec64<1, a + 1>` pass per row `a` of the lower triangle (`<1, 16>` for the rows
+//!   past the 9th): about 1.5x faster than `Dual2SVec64<9>` on a 9-input chain, equal to 1e-12;
+//!   `nlp-core` uses it (issue 6);
+//! * [`check_block`] compares the Jacobian and [`hessian_weighted_ff`] against central finite
+//!   differences.
 //!
 //! ```
 //! use autodiff::{jacobian, BlockFn, Scalar};
@@ -39,7 +42,9 @@ mod check;
 mod drivers;
 
 pub use check::{check_block, CheckOptions, DerivativeCheck, WorstEntry};
-pub use drivers::{hessian_weighted, hessian_weighted_ff, jacobian, values, MAX_STATIC_INPUTS};
+pub use drivers::{
+    hessian_weighted, hessian_weighted_ff, jacobian, values, EXACT_WIDTHS, MAX_STATIC_INPUTS,
+};
 pub use num_dual;
 pub use num_dual::{DualNum, DualStruct};
 
