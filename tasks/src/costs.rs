@@ -11,9 +11,13 @@
 //! below, where it is defined ([`BUILTINS`]), and a user's crate adds its own with
 //! [`register`] before loading a scenario (`tasks/examples/custom_cost.rs`). Terms written as
 //! expressions in the scenario ([`crate::expr`]) need no registration.
+//!
+//! The scenario's extra constraint rows (`[[rows.final]]`, `[[rows.bounce]]`) travel with the
+//! terms: a [`CostUse`] with [`CostUse::row`] set is a constraint family of the problem, named
+//! after the row, `min <= expr <= max`, one row or one per sample.
 
 use crate::error::PlanError;
-use crate::expr::{EvalCtx, ExprTerm, ProblemKind};
+use crate::expr::{EvalCtx, ExprError, ExprTerm, ProblemKind};
 use crate::kin::ArmKin;
 use crate::problems::ArmSetting;
 use autodiff::Scalar;
@@ -162,6 +166,19 @@ pub struct CostUse {
     pub weight: f64,
     /// The expression, for a term written in the scenario.
     pub expr: Option<Arc<ExprTerm>>,
+    /// For an extra constraint row (`[[rows.*]]`, always with an expression): its bounds. Such
+    /// a use adds a constraint family, not an objective term; `weight` is 1 and unused.
+    pub row: Option<RowBounds>,
+}
+
+/// The bounds `min <= expr <= max` of an extra constraint row (either may be infinite, not
+/// both).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowBounds {
+    /// `min` (`-inf` when not given).
+    pub lower: f64,
+    /// `max` (`+inf` when not given).
+    pub upper: f64,
 }
 
 impl CostUse {
@@ -171,12 +188,17 @@ impl CostUse {
             name: name.to_string(),
             weight: 1.0,
             expr: None,
+            row: None,
         }
     }
 
     /// Whether the term is never negative (its weight >= 0 and the term non-negative). An
-    /// unregistered name is not (its problem will fail to build anyway).
+    /// unregistered name is not (its problem will fail to build anyway). A row adds nothing to
+    /// the objective: it is.
     pub fn nonnegative(&self) -> bool {
+        if self.row.is_some() {
+            return true;
+        }
         self.weight >= 0.0
             && match &self.expr {
                 Some(e) => e.nonnegative(),
@@ -202,17 +224,24 @@ pub fn all_nonnegative(costs: &[CostUse]) -> bool {
     costs.iter().all(CostUse::nonnegative)
 }
 
-/// Adds the terms `costs` to the problem of `ctx`.
+/// Adds the terms `costs` (and the rows among them) to the problem of `ctx`.
 pub fn add_terms(m: &mut Model, costs: &[CostUse], ctx: &CostContext) -> Result<(), PlanError> {
-    if costs.is_empty() {
+    if costs.iter().all(|c| c.row.is_some()) {
         return Err(PlanError::NoCost {
             problem: ctx.problem.to_string(),
         });
     }
     for c in costs {
-        match &c.expr {
-            Some(e) => add_expr(m, c, e, ctx)?,
-            None => {
+        match (&c.expr, c.row) {
+            (Some(e), Some(b)) => add_row(m, c, e, b, ctx)?,
+            (Some(e), None) => add_expr(m, c, e, ctx)?,
+            (None, Some(_)) => {
+                return Err(PlanError::UnknownCost {
+                    cost: c.name.clone(),
+                    problem: ctx.problem.to_string(),
+                })
+            }
+            (None, None) => {
                 let t = lookup(&c.name).ok_or_else(|| PlanError::UnknownCost {
                     cost: c.name.clone(),
                     problem: ctx.problem.to_string(),
@@ -234,12 +263,9 @@ pub fn add_terms(m: &mut Model, costs: &[CostUse], ctx: &CostContext) -> Result<
     Ok(())
 }
 
-fn add_expr(
-    m: &mut Model,
-    c: &CostUse,
-    e: &Arc<ExprTerm>,
-    ctx: &CostContext,
-) -> Result<(), PlanError> {
+/// The context the expression `e` is evaluated in, in the problem of `ctx`: its objects
+/// found among the problem's obstacles.
+fn expr_ctx(e: &ExprTerm, ctx: &CostContext) -> Result<EvalCtx, PlanError> {
     let fail = |column: usize, message: String| PlanError::CostExpr {
         origin: e.origin.clone(),
         problem: ctx.problem.to_string(),
@@ -249,7 +275,7 @@ fn add_expr(
     if e.kind != ctx.kind {
         return Err(fail(
             1,
-            "the term was checked for another kind of problem".into(),
+            "the expression was checked for another kind of problem".into(),
         ));
     }
     let mut objects = Vec::new();
@@ -264,14 +290,29 @@ fn add_expr(
             }
         }
     }
-    let ectx = EvalCtx {
+    Ok(EvalCtx {
         kin: ctx.kin.clone(),
         theta0: ctx.setting.theta0,
         thetaf: ctx.thetaf,
         n_t: ctx.n_t,
         dt: ctx.dt,
         objects,
+    })
+}
+
+fn add_expr(
+    m: &mut Model,
+    c: &CostUse,
+    e: &Arc<ExprTerm>,
+    ctx: &CostContext,
+) -> Result<(), PlanError> {
+    let fail = |column: usize, message: String| PlanError::CostExpr {
+        origin: e.origin.clone(),
+        problem: ctx.problem.to_string(),
+        column,
+        message,
     };
+    let ectx = expr_ctx(e, ctx)?;
     // Every index, every point and every intermediate value at the start: the checks that
     // the interpreter does not repeat in the solve.
     let v = e
@@ -286,6 +327,48 @@ fn add_expr(
     m.objective(&c.name, e.block(ectx, c.weight))
         .reads(&[ctx.x])
         .add()?;
+    Ok(())
+}
+
+/// Adds the row `c` (`b.lower <= e <= b.upper`) as the constraint family `c.name`: one row, or
+/// one per sample `i = t = 1..n_t` when it reads the free sample `t`. Every sample is evaluated
+/// with every check at the problem's start first.
+fn add_row(
+    m: &mut Model,
+    c: &CostUse,
+    e: &Arc<ExprTerm>,
+    b: RowBounds,
+    ctx: &CostContext,
+) -> Result<(), PlanError> {
+    let fail = |column: usize, message: String| PlanError::CostExpr {
+        origin: e.origin.clone(),
+        problem: ctx.problem.to_string(),
+        column,
+        message,
+    };
+    let ectx = expr_ctx(e, ctx)?;
+    let samples: Vec<Option<usize>> = if e.per_sample() {
+        (1..=ctx.n_t).map(Some).collect()
+    } else {
+        vec![None]
+    };
+    for &t in &samples {
+        let at = |er: ExprError| {
+            let sample = t.map(|t| format!(" (t = {t})")).unwrap_or_default();
+            fail(er.column, format!("at the start{sample}: {}", er.message))
+        };
+        e.row_value_at(&ectx, ctx.start, t, true).map_err(at)?;
+    }
+    let index = if e.per_sample() {
+        IndexSet::range("t", 1..=ctx.n_t)
+    } else {
+        IndexSet::scalar()
+    };
+    m.constraints(&c.name, index, e.row_block(ectx))
+        .reads(&[ctx.x])
+        .bounds(b.lower, b.upper)
+        .add()
+        .map_err(|er| fail(1, format!("the row cannot be added to the model: {er}")))?;
     Ok(())
 }
 

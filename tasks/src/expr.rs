@@ -1,6 +1,8 @@
-//! Cost terms written as expressions in the scenario (issue 13): parsed and checked when the
-//! scenario is loaded, interpreted generically over [`Scalar`] (so that their derivatives are
-//! as exact as those of any other block), one objective term each.
+//! Cost terms and constraint rows written as expressions in the scenario (issue 13): parsed
+//! and checked when the scenario is loaded, interpreted generically over [`Scalar`] (so that
+//! their derivatives are as exact as those of any other block), one objective term or one
+//! constraint family each. A row's expression may leave the sample `t` free: it is then one row
+//! per sample `t = 1..n_t` ([`ExprTerm::row`]).
 //!
 //! The vocabulary (README, "Adding a cost term to the planner"):
 //!
@@ -661,6 +663,33 @@ pub struct ExprTerm {
     /// Objects it names, with the column of the first use.
     objects: Vec<(String, usize)>,
     uses_objects_spheres: bool,
+    /// A row whose expression reads the free sample `t` (slot 0): one row per sample.
+    per_sample: bool,
+}
+
+/// The slot of the free sample `t` of a row (bound before anything else).
+const FREE_T: usize = 0;
+
+fn reads_slot(n: &Node, slot: usize) -> bool {
+    let kids: Vec<&Node> = match &n.k {
+        K::IVar(s) => return *s == slot,
+        K::Diff { slot: s, body, .. } => {
+            if *s == slot {
+                return true;
+            }
+            vec![body]
+        }
+        K::Cst(_) | K::NT | K::Dt | K::Object(_) => vec![],
+        K::Joint(_, a, b) => std::iter::once(&**a).chain(b.as_deref()).collect(),
+        K::Point(_, t) => t.as_deref().into_iter().collect(),
+        K::Neg(a) | K::PowI(a, _) | K::F1(_, a) | K::Abs(a, _) => vec![a],
+        K::Bin(_, a, b) | K::Dist(a, b) | K::Dot(a, b) => vec![a, b],
+        K::Sum { over, body, .. } => match over {
+            Over::Range(a, b) => vec![a, b, body],
+            Over::Points(_) => vec![body],
+        },
+    };
+    kids.into_iter().any(|k| reads_slot(k, slot))
 }
 
 fn uses_object_spheres(n: &Node) -> bool {
@@ -694,6 +723,17 @@ fn uses_object_spheres(n: &Node) -> bool {
 impl ExprTerm {
     /// Parses and checks `text` for a problem of `env.kind`; `origin` names it in messages.
     pub fn new(text: &str, origin: &str, env: &CheckEnv) -> Result<Self, ExprError> {
+        Self::checked(text, origin, env, false)
+    }
+
+    /// Parses and checks `text` as a constraint row for a problem of `env.kind`. In a bounce
+    /// problem the sample `t` may be left free (`z(wrist, t)`, `vel(q(1, t), t)`): the row is
+    /// then one row per sample `t = 1..n_t` ([`ExprTerm::per_sample`]).
+    pub fn row(text: &str, origin: &str, env: &CheckEnv) -> Result<Self, ExprError> {
+        Self::checked(text, origin, env, true)
+    }
+
+    fn checked(text: &str, origin: &str, env: &CheckEnv, row: bool) -> Result<Self, ExprError> {
         let ast = parse::parse(text)?;
         let mut c = Checker {
             env,
@@ -701,17 +741,37 @@ impl ExprTerm {
             slots: 0,
             objects: Vec::new(),
         };
+        let free_t = row && env.kind == ProblemKind::Bounce;
+        if free_t {
+            let slot = c.new_slot();
+            debug_assert_eq!(slot, FREE_T);
+            c.bind("t", Scope::Int(slot));
+        }
         let root = c.check(&ast)?;
-        c.want(&root, Ty::Num, "a cost term must be a number")?;
+        c.want(
+            &root,
+            Ty::Num,
+            if row {
+                "a row must be a number"
+            } else {
+                "a cost term must be a number"
+            },
+        )?;
         Ok(Self {
             text: text.to_string(),
             kind: env.kind,
             origin: origin.to_string(),
             uses_objects_spheres: uses_object_spheres(&root),
+            per_sample: free_t && reads_slot(&root, FREE_T),
             root,
             slots: c.slots,
             objects: c.objects,
         })
+    }
+
+    /// Whether this row reads the free sample `t`: one row per sample `t = 1..n_t`.
+    pub fn per_sample(&self) -> bool {
+        self.per_sample
     }
 
     /// Whether the term is provably non-negative (squares, norms, distances, `abs`, `exp`,
@@ -740,6 +800,40 @@ impl ExprTerm {
     /// also every intermediate value.
     pub fn value_at(&self, ctx: &EvalCtx, x: &[f64], strict: bool) -> Result<f64, ExprError> {
         Eval::new(ctx, x, self.slots, strict).num(&self.root)
+    }
+
+    /// The value of a row at `x`, at sample `t` when it is [per sample](Self::per_sample);
+    /// checks as [`Self::value_at`].
+    pub fn row_value_at(
+        &self,
+        ctx: &EvalCtx,
+        x: &[f64],
+        t: Option<usize>,
+        strict: bool,
+    ) -> Result<f64, ExprError> {
+        self.row_eval(ctx, x, t, strict)
+    }
+
+    fn row_eval<S: Scalar>(
+        &self,
+        ctx: &EvalCtx,
+        x: &[S],
+        t: Option<usize>,
+        strict: bool,
+    ) -> Result<S, ExprError> {
+        let mut ev = Eval::new(ctx, x, self.slots, strict);
+        if let (true, Some(t)) = (self.per_sample, t) {
+            ev.env[FREE_T] = Bind::Int(t as i64);
+        }
+        ev.num(&self.root)
+    }
+
+    /// The block of this row in a problem: one row, or one per sample (index `i = t`).
+    pub fn row_block(self: &Arc<Self>, ctx: EvalCtx) -> ExprRowBlock {
+        ExprRowBlock {
+            term: self.clone(),
+            ctx,
+        }
     }
 
     /// The block of this term in a problem: `weight` times the expression.
@@ -1113,6 +1207,23 @@ impl Block for ExprBlock {
             Ok(v) => v * self.weight,
             Err(_) => S::cst(f64::NAN),
         };
+    }
+}
+
+/// A row written as an expression: one block per sample (index `i = t`) when the row reads
+/// the free sample `t`, else one block; one row each, reading every variable.
+pub struct ExprRowBlock {
+    term: Arc<ExprTerm>,
+    ctx: EvalCtx,
+}
+
+impl Block for ExprRowBlock {
+    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
+        // Checked at every sample at the problem's start (`costs`), as a term is.
+        out[0] = self
+            .term
+            .row_eval(&self.ctx, x, index.first().copied(), false)
+            .unwrap_or(S::cst(f64::NAN));
     }
 }
 

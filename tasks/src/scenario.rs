@@ -267,9 +267,10 @@ pub struct Scenario {
     pub robot_sha256: String,
     /// Planner settings.
     pub settings: PlannerSettings,
-    /// Cost terms of the final posture problems, with their weights.
+    /// Cost terms of the final posture problems, with their weights, then their extra rows
+    /// (`[[rows.final]]`, [`CostUse::row`]).
     pub costs_final: Vec<CostUse>,
-    /// Cost terms of the bounce posture problems.
+    /// Cost terms of the bounce posture problems, then their extra rows (`[[rows.bounce]]`).
     pub costs_bounce: Vec<CostUse>,
     /// `[parameters]`: the named constants of the cost expressions.
     pub parameters: std::collections::BTreeMap<String, f64>,
@@ -490,7 +491,8 @@ impl Scenario {
     }
 }
 
-/// The cost terms of both kinds of problem (`crate::costs::load`), errors as `(field, message)`.
+/// The cost terms of both kinds of problem (`crate::costs::load`), then their extra rows
+/// (`[[rows.*]]`), errors as `(field, message)`.
 fn cost_terms(
     raw: &RawScenario,
     robot: &Robot,
@@ -498,7 +500,7 @@ fn cost_terms(
     settings: &PlannerSettings,
     path: &str,
 ) -> Result<(Vec<CostUse>, Vec<CostUse>), (String, String)> {
-    use crate::costs::load::{check_parameters, resolve, LoadEnv};
+    use crate::costs::load::{check_parameters, resolve, resolve_rows, LoadEnv};
     use crate::expr::ProblemKind;
     check_parameters(&raw.parameters)?;
     let env = LoadEnv {
@@ -514,18 +516,21 @@ fn cost_terms(
         tb: settings.timing.tb,
     };
     let s = &raw.settings;
-    Ok((
-        resolve(
-            &env,
-            ProblemKind::Final,
-            s.costs_final.as_deref(),
-            &raw.costs.final_terms,
-        )?,
-        resolve(
-            &env,
-            ProblemKind::Bounce,
-            s.costs_bounce.as_deref(),
-            &raw.costs.bounce,
-        )?,
-    ))
+    let mut fin = resolve(
+        &env,
+        ProblemKind::Final,
+        s.costs_final.as_deref(),
+        &raw.costs.final_terms,
+    )?;
+    let mut bounce = resolve(
+        &env,
+        ProblemKind::Bounce,
+        s.costs_bounce.as_deref(),
+        &raw.costs.bounce,
+    )?;
+    let rows = resolve_rows(&env, ProblemKind::Final, &raw.rows.final_rows, &fin)?;
+    fin.extend(rows);
+    let rows = resolve_rows(&env, ProblemKind::Bounce, &raw.rows.bounce, &bounce)?;
+    bounce.extend(rows);
+    Ok((fin, bounce))
 }

@@ -386,3 +386,333 @@ fn nonnegativity_is_proved_only_for_squares_norms_and_their_sums() {
         assert_eq!(costs::all_nonnegative(&sc.costs_bounce), nonneg, "{expr}");
     }
 }
+
+// Expression rows (`[[rows.final]]`, `[[rows.bounce]]`).
+
+fn bounce_row(expr: &str, bounds: &str) -> String {
+    format!("[[rows.bounce]]\nname = \"r1\"\nexpr = \"{expr}\"\n{bounds}\n")
+}
+
+fn final_row(expr: &str, bounds: &str) -> String {
+    format!("[[rows.final]]\nname = \"r1\"\nexpr = \"{expr}\"\n{bounds}\n")
+}
+
+#[test]
+fn row_errors_name_the_file_the_row_and_the_column() {
+    let cases = [
+        (
+            bounce_row("z(elbo, t)", "max = 0.0"),
+            "`rows.bounce[0].expr`",
+            "column 3",
+            "unknown point `elbo`",
+        ),
+        (
+            final_row("z(wrist, t)", "max = 0.0"),
+            "`rows.final[0].expr`",
+            "column 10",
+            "needs the trajectory",
+        ),
+        // The free sample runs over 1..n_t: at t = n_t = 20 the row reads sample 21.
+        (
+            bounce_row("z(palm, t + 1) - 100", "min = 0.0"),
+            "`rows.bounce[0].expr`",
+            "column 9",
+            "sample 21 is out of range",
+        ),
+        (
+            bounce_row("sq(acc(q(1, t), t))", "max = 1.0"),
+            "`rows.bounce[0].expr`",
+            "column 13",
+            "sample 21 is out of range",
+        ),
+        (
+            final_row("elbow", "max = 0.0"),
+            "`rows.final[0].expr`",
+            "column 1",
+            "a row must be a number",
+        ),
+        (
+            final_row("z(elbow)", ""),
+            "`rows.final[0]`",
+            "row `r1`",
+            "needs `min`, `max` or both",
+        ),
+        (
+            final_row("z(elbow)", "min = 2.0\nmax = 1.0"),
+            "`rows.final[0].min`",
+            "row `r1`",
+            "is above max",
+        ),
+        (
+            final_row("z(elbow)", "max = nan"),
+            "`rows.final[0].max`",
+            "row `r1`",
+            "must be finite",
+        ),
+    ];
+    for (extra, field, col, what) in cases {
+        let m = message(with(&extra).unwrap_err());
+        assert!(m.starts_with(&format!("toy-test.toml: {field}")), "{m}");
+        assert!(m.contains("row `r1`"), "{m}");
+        assert!(m.contains(col), "{col} in {m}");
+        assert!(m.contains(what), "{what} in {m}");
+    }
+    let m = message(
+        with("[[rows.final]]\nname = \"joint displacement\"\nexpr = \"q(1)\"\nmax = 1.0\n")
+            .unwrap_err(),
+    );
+    assert!(
+        m.contains("rows.final[0].name") && m.contains("given twice"),
+        "{m}"
+    );
+    // A free `t` makes one row per sample; a row without it is one row.
+    let sc = with(&format!(
+        "{}{}",
+        bounce_row("z(wrist, t) - z(elbow, t)", "min = -1000.0"),
+        "[[rows.bounce]]\nname = \"r2\"\nexpr = \"sum(t, q(1, t)) / n_t\"\nmax = 10.0\n"
+    ))
+    .unwrap();
+    let rows: Vec<(&str, bool)> = sc
+        .costs_bounce
+        .iter()
+        .filter(|c| c.row.is_some())
+        .map(|c| (c.name.as_str(), c.expr.as_ref().unwrap().per_sample()))
+        .collect();
+    assert_eq!(rows, [("r1", true), ("r2", false)]);
+    // Rows add nothing to the objective: the bounce search keeps its lower bound 0.
+    assert!(costs::all_nonnegative(&sc.costs_bounce));
+    // The README's examples.
+    let sc = with(
+        "[[rows.final]]\nname = \"high elbow\"\nexpr = \"z(elbow)\"\nmin = -350.0\n\n\
+         [[rows.bounce]]\nname = \"palm speed\"\nexpr = \"norm(vel(palm(t), t))\"\nmax = 1500.0\n",
+    )
+    .unwrap();
+    let last = |c: &[CostUse]| {
+        let r = c.last().unwrap();
+        (
+            r.name.clone(),
+            r.row.unwrap(),
+            r.expr.as_ref().unwrap().per_sample(),
+        )
+    };
+    let inf = f64::INFINITY;
+    assert_eq!(
+        last(&sc.costs_final),
+        (
+            "high_elbow".into(),
+            costs::RowBounds {
+                lower: -350.0,
+                upper: inf
+            },
+            false
+        )
+    );
+    assert_eq!(
+        last(&sc.costs_bounce),
+        (
+            "palm_speed".into(),
+            costs::RowBounds {
+                lower: -inf,
+                upper: 1500.0
+            },
+            true
+        )
+    );
+}
+
+/// The rows of family `name` of `p` at `x`.
+fn family_rows(p: &nlp_core::Problem, x: &[f64], name: &str) -> Vec<f64> {
+    let mut g = vec![0.0; p.m()];
+    p.constraints(x, &mut g).unwrap();
+    let f = p.families().iter().find(|f| f.name == name).unwrap();
+    f.rows.clone().map(|r| g[r]).collect()
+}
+
+#[test]
+fn expression_rows_are_families_with_exact_derivatives() {
+    let (robot, mut s, target) = movement1();
+    let settings = PlannerSettings {
+        n_t: 6,
+        ..PlannerSettings::default()
+    };
+    let sc = with(&final_row(
+        "z(wrist) - z(elbow) + dist(palm, blue_column) / 10",
+        "max = 500.0",
+    ))
+    .unwrap();
+    s.costs = sc.costs_final.clone();
+    let pa = final_posture("P1a", &robot, &s, &target, &settings)
+        .unwrap()
+        .compile()
+        .unwrap();
+    let x: Vec<f64> = pa.start().iter().map(|v| v * 0.8 + 0.1).collect();
+    let g = family_rows(&pa, &x, "r1");
+    let mut q = s.theta0;
+    q[..7].copy_from_slice(&x);
+    let arm = robot.arm(robot_model::Arm::Left).forward(&q);
+    let blue = sc.objects.iter().find(|o| o.name == "blue_column").unwrap();
+    let d = arm.palm();
+    let c = blue.shape.centre;
+    let dist =
+        ((d[0] - c[0]).powi(2) + (d[1] - c[1]).powi(2) + (d[2] - c[2]).powi(2) + 1e-6).sqrt();
+    let want = arm.wrist()[2] - arm.elbow()[2] + dist / 10.0;
+    assert_eq!(g.len(), 1);
+    assert!(
+        (g[0] - want).abs() < 1e-9 * want.abs().max(1.0),
+        "{g:?} {want}"
+    );
+    for c in pa.check_derivatives(&x, &CheckOptions::default()).unwrap() {
+        assert!(c.passed, "{c:?}");
+    }
+    // Pb: one row per sample, the free sample inside a difference.
+    let sc = with(&bounce_row(
+        "norm2(vel(palm(t), t)) / 1e6 + z(elbow, t) / 100",
+        "max = 1e4",
+    ))
+    .unwrap();
+    s.costs = sc.costs_bounce.clone();
+    let pb = bounce_posture(
+        "P1b",
+        &robot,
+        &s,
+        &thetaf(&s, &target),
+        true,
+        None,
+        &settings,
+    )
+    .unwrap()
+    .compile()
+    .unwrap();
+    let x: Vec<f64> = pb.start().iter().map(|v| v - 0.15).collect();
+    assert_eq!(family_rows(&pb, &x, "r1").len(), 6);
+    let checks = pb.check_derivatives(&x, &CheckOptions::default()).unwrap();
+    assert!(checks.iter().any(|c| c.name == "r1"));
+    for c in checks {
+        assert!(c.passed, "{c:?}");
+    }
+}
+
+/// A one-movement scenario (the left hand reaches for the toy vehicle's magenta column) with
+/// N_T = 6 and one start, plus `extra`.
+fn one_reach(extra: &str) -> Scenario {
+    let text = TOY.replacen("n_t = 20 ", "n_t = 6\nbounce_starts = 1\n#", 1);
+    let parts: Vec<&str> = text.split("[[movements]]").collect();
+    let text = format!("{}\n{extra}", parts[..=1].join("[[movements]]"));
+    Scenario::from_str_at(&text, "one.toml", None).unwrap()
+}
+
+#[test]
+fn a_binding_row_holds_at_the_new_optimum_and_moves_it() {
+    let solver = backends::solver_by_name("sqp").unwrap();
+    let plan = |sc: &Scenario| {
+        tasks::sequence::plan(sc, solver.as_ref(), &mut tasks::sequence::Quiet).unwrap()
+    };
+    let robot = Robot::aros();
+    let elbow_z = |p: &tasks::plan::Plan| {
+        let q: [f64; 11] = p.movements[0].segments[0]
+            .thetaf
+            .clone()
+            .try_into()
+            .unwrap();
+        robot.arm(robot_model::Arm::Left).forward(&q).elbow()[2]
+    };
+    let free = plan(&one_reach(""));
+    let (z0, f0) = (elbow_z(&free), free.movements[0].problems[0].objective);
+    // The elbow held 20 mm higher than at P1a's optimum.
+    let min = z0 + 20.0;
+    let bound = plan(&one_reach(&format!(
+        "[[rows.final]]\nname = \"high elbow\"\nexpr = \"z(elbow)\"\nmin = {min}\n"
+    )));
+    let p1a = &bound.movements[0].problems[0];
+    assert_eq!(p1a.name, "P1a");
+    let row = p1a
+        .families
+        .iter()
+        .find(|f| f.name == "high_elbow")
+        .unwrap();
+    assert_eq!(row.rows, 1);
+    assert!(row.worst_violation <= 1e-6, "{row:?}");
+    let z1 = elbow_z(&bound);
+    assert!(
+        z1 >= min - 1e-6,
+        "elbow at {z1} mm, below the row's min {min}"
+    );
+    // The row binds: the optimum moved onto it, and costs more.
+    assert!(z1 <= min + 1e-3, "{z1} {min}");
+    assert!(p1a.objective > f0 + 1e-3, "{} {f0}", p1a.objective);
+    // The problem without the row has no such family.
+    assert!(free.movements[0].problems[0]
+        .families
+        .iter()
+        .all(|f| f.name != "high_elbow"));
+}
+
+#[test]
+fn compare_gives_each_term_in_its_table_json_and_csv() {
+    let d = std::env::temp_dir().join(format!("bimanual-terms-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let text = TOY.replacen("n_t = 20 ", "n_t = 6\nbounce_starts = 1\n#", 1);
+    let parts: Vec<&str> = text.split("[[movements]]").collect();
+    let text = format!(
+        "{}\n[[costs.final]]\nname = \"weighted_joint_displacement\"\nweight = 0.5\n",
+        parts[..=1].join("[[movements]]")
+    );
+    let (sc, json, csv) = (d.join("one.toml"), d.join("c.json"), d.join("c.csv"));
+    std::fs::write(&sc, text).unwrap();
+    let p = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bimanual"))
+        .args(["compare", &p(&sc), "--solvers", "sqp", "--problems", "P1a"])
+        .args(["--json", &p(&json), "--csv", &p(&csv)])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let row = &rep["rows"][0];
+    assert_eq!(
+        (row["problem"].as_str(), row["solver"].as_str()),
+        (Some("P1a"), Some("sqp"))
+    );
+    let terms: Vec<(String, f64)> = row["terms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            (
+                t["name"].as_str().unwrap().to_string(),
+                t["value"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let names: Vec<&str> = terms.iter().map(|t| t.0.as_str()).collect();
+    assert_eq!(names, ["joint_displacement", "weighted_joint_displacement"]);
+    let f = row["objective"].as_f64().unwrap();
+    let sum: f64 = terms.iter().map(|t| t.1).sum();
+    assert!(terms.iter().all(|t| t.1 > 0.0), "{terms:?}");
+    assert!((sum - f).abs() <= 1e-12 * f, "{terms:?} {f}");
+    // The table: one line of terms per solver under the problem's summary.
+    let line = format!(
+        "    terms sqp: joint_displacement {:.8}, weighted_joint_displacement {:.8}",
+        terms[0].1, terms[1].1
+    );
+    assert!(stdout.contains(&line), "{line}\n in\n{stdout}");
+    // The CSV: the terms column, `name=value` joined by `;`.
+    let csv = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"terms"), "{csv}");
+    let want = format!(
+        "\"joint_displacement={:e};weighted_joint_displacement={:e}\"",
+        terms[0].1, terms[1].1
+    );
+    assert!(
+        csv.lines().nth(1).unwrap().contains(&want),
+        "{want} in {csv}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

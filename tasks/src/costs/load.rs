@@ -3,9 +3,11 @@
 //! `[[costs.bounce]]` (a name, a weight, and an expression or a registered term), and the
 //! `[parameters]` the expressions may name. Everything is checked here, when the scenario is
 //! loaded: names, weights, and each expression (parsed, typed, then evaluated once on a
-//! stand-in problem so that a sample or joint index out of range is found now).
+//! stand-in problem so that a sample or joint index out of range is found now). The extra
+//! constraint rows `[[rows.final]]` and `[[rows.bounce]]` (a name, an expression, `min` and/or
+//! `max`) are checked the same way ([`resolve_rows`]).
 
-use super::{lookup, names, valid_name, CostUse};
+use super::{lookup, names, valid_name, CostUse, RowBounds};
 use crate::expr::{CheckEnv, EvalCtx, ExprTerm, ProblemKind, MAX_OBJECT_SPHERES};
 use crate::kin::{ArmKin, Layout};
 use crate::trajectory::{bounce, direct, samples};
@@ -42,6 +44,34 @@ pub struct RawCostTerm {
 
 fn one() -> f64 {
     1.0
+}
+
+/// `[[rows.final]]` and `[[rows.bounce]]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRows {
+    /// Rows of the final posture problems.
+    #[serde(default, rename = "final")]
+    pub final_rows: Vec<RawRow>,
+    /// Rows of the bounce posture problems.
+    #[serde(default)]
+    pub bounce: Vec<RawRow>,
+}
+
+/// One `[[rows.*]]` table: `min <= expr <= max`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRow {
+    /// The row's name: its constraint family in the model and in reports.
+    pub name: String,
+    /// The expression; with the sample `t` left free (bounce rows), one row per sample.
+    pub expr: String,
+    /// The lower bound (none unless given).
+    #[serde(default)]
+    pub min: Option<f64>,
+    /// The upper bound (none unless given).
+    #[serde(default)]
+    pub max: Option<f64>,
 }
 
 /// What the expressions of a scenario are checked against.
@@ -207,6 +237,7 @@ pub fn resolve(
                 name: model_name,
                 weight: t.weight,
                 expr,
+                row: None,
             },
             &format!("{field}.name"),
         )?;
@@ -217,9 +248,95 @@ pub fn resolve(
     Ok(out)
 }
 
+/// The extra constraint rows of one kind of problem (`[[rows.final]]` or `[[rows.bounce]]`),
+/// each checked as an expression term is, its name not one of `terms` nor another row's.
+/// Errors are `(field, message)`.
+pub fn resolve_rows(
+    env: &LoadEnv,
+    kind: ProblemKind,
+    rows: &[RawRow],
+    terms: &[CostUse],
+) -> Result<Vec<CostUse>, (String, String)> {
+    let table_field = match kind {
+        ProblemKind::Final => "rows.final",
+        ProblemKind::Bounce => "rows.bounce",
+    };
+    let object_names: Vec<String> = env.objects.iter().map(|(n, _)| n.clone()).collect();
+    let mut out: Vec<CostUse> = Vec::new();
+    for (i, r) in rows.iter().enumerate() {
+        let field = format!("{table_field}[{i}]");
+        let model_name = r.name.trim().replace(' ', "_");
+        if !valid_name(&model_name) {
+            return Err((
+                format!("{field}.name"),
+                format!(
+                    "`{}` is not a valid row name (letters, digits, spaces, `_`, `-`, `.`)",
+                    r.name
+                ),
+            ));
+        }
+        if terms.iter().chain(&out).any(|c| c.name == model_name) {
+            return Err((
+                format!("{field}.name"),
+                format!("`{model_name}` is given twice (a term or a row of these problems has that name)"),
+            ));
+        }
+        let bound = |v: Option<f64>, which: &str, inf: f64| match v {
+            None => Ok(inf),
+            Some(v) if v.is_finite() => Ok(v),
+            Some(v) => Err((
+                format!("{field}.{which}"),
+                format!(
+                    "row `{}`: `{which}` must be finite, not {v} (leave it out for no bound)",
+                    r.name
+                ),
+            )),
+        };
+        let lower = bound(r.min, "min", f64::NEG_INFINITY)?;
+        let upper = bound(r.max, "max", f64::INFINITY)?;
+        if r.min.is_none() && r.max.is_none() {
+            return Err((
+                field.clone(),
+                format!("row `{}` needs `min`, `max` or both", r.name),
+            ));
+        }
+        if lower > upper {
+            return Err((
+                format!("{field}.min"),
+                format!("row `{}`: min {lower} is above max {upper}", r.name),
+            ));
+        }
+        let origin = format!("{}: {field} `{}`", env.path, r.name);
+        let cenv = CheckEnv {
+            kind,
+            parameters: env.parameters,
+            objects: &object_names,
+            n_t: env.n_t,
+            td: env.td,
+            tb: env.tb,
+        };
+        let msg = |e: crate::expr::ExprError| {
+            (
+                format!("{field}.expr"),
+                format!("row `{}`, column {}: {}", r.name, e.column, e.message),
+            )
+        };
+        let row = ExprTerm::row(&r.expr, &origin, &cenv).map_err(msg)?;
+        dry_run(env, kind, &row).map_err(msg)?;
+        out.push(CostUse {
+            name: model_name,
+            weight: 1.0,
+            expr: Some(Arc::new(row)),
+            row: Some(RowBounds { lower, upper }),
+        });
+    }
+    Ok(out)
+}
+
 /// Evaluates `term` once on a stand-in problem (the right arm at home, a bounce movement from
-/// home to home, a carried object when it names one): sample and joint indices out of range are
-/// errors now. Non-finite values are checked later, at each problem's own start.
+/// home to home, a carried object when it names one), a row that reads the free sample `t` at
+/// every sample: sample and joint indices out of range are errors now. Non-finite values are
+/// checked later, at each problem's own start.
 fn dry_run(
     env: &LoadEnv,
     kind: ProblemKind,
@@ -276,5 +393,11 @@ fn dry_run(
         dt: env.td / env.n_t as f64,
         objects,
     };
+    if term.per_sample() {
+        for t in 1..=env.n_t {
+            term.row_value_at(&ctx, &x, Some(t), false)?;
+        }
+        return Ok(());
+    }
     term.value_at(&ctx, &x, false).map(|_| ())
 }

@@ -28,6 +28,8 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) costs: crate::costs::load::RawCosts,
     #[serde(default)]
+    pub(super) rows: crate::costs::load::RawRows,
+    #[serde(default)]
     pub(super) parameters: std::collections::BTreeMap<String, f64>,
 }
 
