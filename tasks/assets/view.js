@@ -192,8 +192,13 @@
   // Targets lie inside the objects they are on: drawn over everything.
   var targetMaterial = new T.MeshBasicMaterial({ color: COLOURS.target, depthTest: false });
   var movs = D.movements.map(function (m) {
-    var path = lineOf(m.hand_path, COLOURS.path, 1, "path");
-    scene.add(path);
+    // A movement of both arms has the second hand's path too.
+    var paths = [m.hand_path].concat(m.second_hand_path.length ? [m.second_hand_path] : [])
+      .map(function (p) {
+        var line = lineOf(p, COLOURS.path, 1, "path");
+        scene.add(line);
+        return line;
+      });
     var ghosts = m.ghosts.map(function (g) {
       var grp = new T.Group();
       for (var i = 0; i < 7; i++) {
@@ -227,7 +232,7 @@
       scene.add(grp);
       return grp;
     });
-    return { data: m, path: path, ghosts: ghosts, targets: targets };
+    return { data: m, paths: paths, ghosts: ghosts, targets: targets };
   });
 
   // The smallest clearance: a line from the sphere to the obstacle.
@@ -321,9 +326,11 @@
     });
     movs.forEach(function (m, k) {
       var current = k === a.m;
-      m.path.visible = show.paths;
-      m.path.material.opacity = current ? 1 : 0.3;
-      m.path.material.transparent = !current;
+      m.paths.forEach(function (p) {
+        p.visible = show.paths;
+        p.material.opacity = current ? 1 : 0.3;
+        p.material.transparent = !current;
+      });
       m.ghosts.forEach(function (g) { g.visible = current && show.ghosts; });
       m.targets.forEach(function (g) { g.visible = current && show.targets; });
     });

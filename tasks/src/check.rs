@@ -43,6 +43,7 @@
 use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
 use crate::problems::{ContactSchedule, FIRST_FINGER_SPHERE};
+use crate::sequence::{HELD_TOGETHER, HELD_TOGETHER_AXIS};
 use robot_model::convex::{
     clearance as convex_clearance, cylinder_above_plane, Ball, Convex, Shadow, TorsoSection,
 };
@@ -475,7 +476,7 @@ fn check_samples(
             let want = if arm == mov.arm {
                 postures[i]
             } else {
-                mov.idle
+                mov.idle_at(times[i])
             };
             for j in 0..N_JOINTS {
                 diffs.push((i, j, row[j], want[j], (row[j] - want[j]).abs()));
@@ -513,6 +514,33 @@ fn check_samples(
         diffs,
         SAMPLE_HAND_TOLERANCE,
     );
+    if let Some(sec) = &m.second {
+        count("second.hand_path", sec.hand_path.len())?;
+        let other = robot.arm(if mov.arm == Arm::Left {
+            Arm::Right
+        } else {
+            Arm::Left
+        });
+        let diffs: Vec<_> = (0..expected)
+            .map(|i| {
+                let h = other.forward(&mov.idle_at(times[i])).frames[7].p;
+                let r = sec.hand_path[i];
+                let d = (0..3).map(|a| (r[a] - h[a]).powi(2)).sum::<f64>().sqrt();
+                (i, 0, 0.0, 0.0, d)
+            })
+            .collect();
+        push(
+            ViolationKind::SampleHandPath,
+            &|i, _, _, _| {
+                format!(
+                    "{f}.second.hand_path[{i}] is off the second hand's palm point from its \
+                     segments (tolerance {SAMPLE_HAND_TOLERANCE} mm)"
+                )
+            },
+            diffs,
+            SAMPLE_HAND_TOLERANCE,
+        );
+    }
     Ok(out)
 }
 
@@ -658,6 +686,33 @@ fn check_sequence(
                 }
             }
             None => posture[slot(b)] = Some((mov.idle, 0)),
+        }
+        if let Some(sec) = &mov.second {
+            let (joint, d) = worst(&sec[0].theta0, &mov.idle);
+            if !(d <= CONTINUITY_TOLERANCE) {
+                fault(
+                    ix,
+                    format!(
+                        "{f}.second.segments[0].theta0 is not the {} arm's idle_posture: {} differs by {d:.3e} rad",
+                        b.key(), JOINT_NAMES[joint]
+                    ),
+                    d,
+                );
+            }
+            if let Some(last) = mov.segs.last() {
+                let end = |v: &[crate::check::validate::Seg]| {
+                    v.iter().map(|s| s.t_start + s.td).fold(0.0, f64::max)
+                };
+                if !((end(sec) - (last.t_start + last.td).max(end(&mov.segs))).abs()
+                    <= SAMPLE_TIME_TOLERANCE)
+                {
+                    fault(
+                        ix,
+                        format!("{f}.second.segments end at {} s, the movement's at {} s: both arms start and stop together", end(sec), end(&mov.segs)),
+                        0.0,
+                    );
+                }
+            }
         }
         if mov.segs[0].t_start != 0.0 {
             fault(
@@ -823,10 +878,51 @@ fn check_sequence(
                     }
                 }
             }
-            other => fault(ix, format!("{f}.kind `{other}` is not one of reach_to_grasp, transport, transport_place, return_home"), 0.0),
+            // Both arms (issue 16): the second arm carries the object that the first grasps.
+            "hand_over" if mov.second.is_some() => match object {
+                Some(o) => {
+                    let h = holds.entry(o.clone()).or_default();
+                    if !h.iter().any(|(x, _)| *x == b) {
+                        fault(ix, format!("{f}: the {} hand hands over `{o}`, which it does not hold", b.key()), 0.0);
+                    }
+                    if h.iter().any(|(x, _)| *x == a) {
+                        fault(ix, format!("{f}: the {} hand receives `{o}`, which it holds already", a.key()), 0.0);
+                    } else {
+                        h.push((a, None));
+                    }
+                }
+                None => fault(ix, format!("{f}.object is missing for a hand_over"), 0.0),
+            },
+            "hand_over" => fault(ix, format!("{f}: a hand_over moves both arms and has `second`"), 0.0),
+            other => fault(ix, format!("{f}.kind `{other}` is not one of reach_to_grasp, transport, transport_place, return_home, hand_over"), 0.0),
+        }
+        if !matches!(m.kind.as_str(), "hand_over" | "transport") && mov.second.is_some() {
+            fault(
+                ix,
+                format!("{f}.second: only a hand_over or a transport moves both arms"),
+                0.0,
+            );
+        }
+        // Both hands carry it together: the second hand holds it too.
+        if m.kind == "transport" && mov.second.is_some() {
+            if let Some(o) = &m.object {
+                if !held_by(&holds, b).contains(o) {
+                    fault(
+                        ix,
+                        format!(
+                            "{f}: the {} hand carries `{o}` with the other, but does not hold it",
+                            b.key()
+                        ),
+                        0.0,
+                    );
+                }
+            }
         }
         let end = mov.segs[mov.segs.len() - 1].thetaf;
         posture[slot(a)] = Some((end, ix));
+        if let Some(sec) = &mov.second {
+            posture[slot(b)] = Some((sec[sec.len() - 1].thetaf, ix));
+        }
     }
     Ok(out)
 }
@@ -887,6 +983,7 @@ fn contact_object(
     mov: &Mov,
     robot: &Robot,
     idle_arm: Arm,
+    idle: &[f64; N_JOINTS],
 ) -> Option<(String, PreparedSolid, bool)> {
     for (name, e, reason) in &mov.scene {
         if reason.as_deref() == Some("grasped") {
@@ -899,7 +996,7 @@ fn contact_object(
         Some("released") => true,
         _ => return None,
     };
-    let palm = robot.arm(idle_arm).forward(&mov.idle).frames[7];
+    let palm = robot.arm(idle_arm).forward(idle).frames[7];
     let (centre, axis, radius, half) = c.cylinder;
     Some((
         c.name.clone(),
@@ -959,6 +1056,8 @@ pub(crate) struct Geometry<'a> {
     /// The idle hand's object is the one this movement grasps or releases: it is measured
     /// against its contact schedule, not as an obstacle.
     idle_object_exempt: bool,
+    /// Both hands hold the same object.
+    shared_object: bool,
 }
 
 fn torso_pair(torso: &Torso, body: &str, p: [f64; 3], r: f64) -> Pair {
@@ -1042,15 +1141,28 @@ fn held_table_pair(body: &str, solid: &PreparedSolid, table: f64) -> Pair {
 
 impl<'a> Geometry<'a> {
     pub(crate) fn new(mov: &'a Mov, robot: &'a Robot, table: f64) -> Self {
+        Self::at(mov, robot, table, &mov.idle)
+    }
+
+    /// [`Geometry::new`] with the idle arm at `q_idle`: in a movement of both arms, the second
+    /// arm's posture at the sample (issue 16).
+    pub(crate) fn at(mov: &'a Mov, robot: &'a Robot, table: f64, q_idle: &[f64; N_JOINTS]) -> Self {
         let idle_arm = match mov.arm {
             Arm::Left => Arm::Right,
             Arm::Right => Arm::Left,
         };
         let model = robot.arm(idle_arm);
         let idle = [true, false]
-            .map(|declared| bodies(model, &mov.idle, mov.idle_carried.as_ref(), declared));
-        let idle_object_exempt = contact_object(mov, robot, idle_arm)
+            .map(|declared| bodies(model, q_idle, mov.idle_carried.as_ref(), declared));
+        let idle_object_exempt = contact_object(mov, robot, idle_arm, q_idle)
             .is_some_and(|c| mov.idle_carried.as_ref().map(|h| &h.name) == Some(&c.0));
+        // Both hands hold one object (a transport of both arms): each hand touches it, as a
+        // hand touches what it carries, so its pairs with either arm are not measured here
+        // (its two copies agree within the held_together rows, checked apart).
+        let shared_object = match (&mov.carried, &mov.idle_carried) {
+            (Some(a), Some(b)) => a.name == b.name,
+            _ => false,
+        };
         Self {
             mov,
             robot,
@@ -1062,6 +1174,7 @@ impl<'a> Geometry<'a> {
                 .collect(),
             idle,
             idle_object_exempt,
+            shared_object,
         }
     }
 
@@ -1161,6 +1274,10 @@ impl<'a> Geometry<'a> {
                 }
                 let held_other = !matches!(other, Body::Sphere { carried: false, .. });
                 if held_other && self.idle_object_exempt {
+                    continue;
+                }
+                let held_self = !matches!(body, Body::Sphere { carried: false, .. });
+                if self.shared_object && (held_self || held_other) {
                     continue;
                 }
                 f(match (&body, other) {
@@ -1298,14 +1415,27 @@ fn check_movement(
     );
     // Every pair but the contact's, with the held objects as their cylinders (`declared`) and
     // as the planner's spheres: the idle arm's at rest once, the moving arm's per sample.
-    let geometry = Geometry::new(mov, robot, table);
-    let mut idle_pairs: [Vec<Pair>; 2] = [Vec::new(), Vec::new()];
-    for (k, declared) in [true, false].into_iter().enumerate() {
-        geometry.idle_pairs(declared, &mut |p| idle_pairs[k].push(p));
-    }
+    // In a movement of both arms the second arm moves: its bodies and pairs are taken anew at
+    // each sample.
+    let pairs_at = |q_idle: &[f64; N_JOINTS]| {
+        let geometry = Geometry::at(mov, robot, table, q_idle);
+        let mut idle_pairs: [Vec<Pair>; 2] = [Vec::new(), Vec::new()];
+        for (k, declared) in [true, false].into_iter().enumerate() {
+            geometry.idle_pairs(declared, &mut |p| idle_pairs[k].push(p));
+        }
+        (geometry, idle_pairs)
+    };
+    let (mut geometry, mut idle_pairs) = pairs_at(&mov.idle);
     // The grasp or release: the object's own solid replaces its spheres in the idle hand; the
-    // contact posture fixes how deep each finger sphere may end (or start) in it.
-    let contact = contact_object(mov, robot, idle_arm);
+    // contact posture fixes how deep each finger sphere may end (or start) in it. In a
+    // movement of both arms the object moves with the second hand: its solid is taken at the
+    // second arm's posture of each sample, the contact at the end.
+    let (t_first, t_last) = mov.span();
+    let contact_idle = match mov.idle_carried_reason.as_deref() {
+        Some("released") => mov.idle_at(t_first),
+        _ => mov.idle_at(t_first + t_last),
+    };
+    let contact = contact_object(mov, robot, idle_arm, &contact_idle);
     let last = mov.segs.len() - 1;
     let contact_seg = match &contact {
         Some((_, _, true)) => 0,
@@ -1367,9 +1497,50 @@ fn check_movement(
             let t = seg.t_start - t0 + tau * seg.td;
             let q = seg.posture(tau);
             check_joints(&mut rec, model, mov.arm.key(), &q, t, &mut margin);
+            let moving_contact = if mov.second.is_some() {
+                let qi = mov.idle_at(seg.t_start + tau * seg.td);
+                check_joints(&mut rec, idle_model, idle_arm.key(), &qi, t, &mut margin);
+                (geometry, idle_pairs) = pairs_at(&qi);
+                contact_object(mov, robot, idle_arm, &qi)
+            } else {
+                None
+            };
+            let contact_now = moving_contact.as_ref().or(contact.as_ref());
+            // Both hands hold one object: as each holds it, it is in one place (issue 16).
+            if let (Some(_), Some(a), Some(b)) = (&mov.second, &mov.carried, &mov.idle_carried) {
+                if a.name == b.name {
+                    let qi = mov.idle_at(seg.t_start + tau * seg.td);
+                    let fa = model.forward(&q).frames[7];
+                    let fb = idle_model.forward(&qi).frames[7];
+                    let (ca, cb) = (fa.apply_f64(a.cylinder.0), fb.apply_f64(b.cylinder.0));
+                    let (aa, ab) = (fa.rotate_f64(a.cylinder.1), fb.rotate_f64(b.cylinder.1));
+                    let d = (0..3).map(|i| (ca[i] - cb[i]).powi(2)).sum::<f64>().sqrt();
+                    let chord = (0..3).map(|i| (aa[i] - ab[i]).powi(2)).sum::<f64>().sqrt();
+                    let (dt, at) = (HELD_TOGETHER + 1e-6, HELD_TOGETHER_AXIS + 1e-9);
+                    if !(d <= dt) {
+                        let what = format!(
+                            "`{}` as the {} hand holds it is {d:.3} mm from where the {} hand holds it (tolerance {HELD_TOGETHER} mm)",
+                            a.name,
+                            mov.arm.key(),
+                            idle_arm.key()
+                        );
+                        rec.record(t, ViolationKind::TargetPosition, what, d);
+                    }
+                    if !(chord <= at) {
+                        let deg = 2.0 * (chord / 2.0).min(1.0).asin().to_degrees();
+                        let what = format!(
+                            "`{}`'s axis as the {} hand holds it is {deg:.3} deg from the {} hand's (tolerance 2 deg)",
+                            a.name,
+                            mov.arm.key(),
+                            idle_arm.key()
+                        );
+                        rec.record(t, ViolationKind::TargetOrientation, what, deg);
+                    }
+                }
+            }
             let spheres = arm_spheres(model, &q, mov.carried.as_ref());
             if let (Some((oname, solid, _)), Some(sch), Some(cc)) =
-                (&contact, &schedule, contact_check.as_mut())
+                (contact_now, &schedule, contact_check.as_mut())
             {
                 for (k, (name, p, r, _)) in spheres.iter().enumerate() {
                     let c = solid.exact_clearance(*p, *r);
@@ -1426,6 +1597,16 @@ fn check_movement(
             }
             geometry.moving_pairs(&q, false, &mut modelled);
         }
+    }
+    let second: Vec<(&validate::Seg, &robot_model::ArmModel)> = mov
+        .second
+        .iter()
+        .flatten()
+        .map(|s| (s, idle_model))
+        .collect();
+    let own: Vec<(&validate::Seg, &robot_model::ArmModel)> =
+        mov.segs.iter().map(|s| (s, model)).collect();
+    for (s, (seg, model)) in own.into_iter().chain(second).enumerate() {
         if let Some(tg) = &seg.target {
             let t = seg.t_start - t0 + seg.td;
             let pose = model.forward(&seg.posture(1.0));

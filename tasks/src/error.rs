@@ -137,6 +137,14 @@ pub enum PlanError {
         /// How deep (mm).
         depth: f64,
     },
+    /// A hand-over of both arms cannot start from the world as it is.
+    #[error("movement {movement}: {message}")]
+    HandOver {
+        /// 1-based movement.
+        movement: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] nlp_core::ModelError),

@@ -302,7 +302,7 @@ impl TargetRows {
 /// The row of a sphere against a solid, as obstacle and target rows write it: the exact
 /// distance scaled by [`OBSTACLE_ROW_SCALE`], or the relaxation's smooth row.
 #[inline]
-fn solid_row<S: Scalar>(
+pub fn solid_row<S: Scalar>(
     solid: &PreparedSolid,
     relaxed: bool,
     p: &Vec3<S>,
@@ -426,3 +426,64 @@ impl Block for TrajectoryJoints {
 /// Obstacle and target rows are distances (mm) divided by this, so that their values and
 /// gradients are of the order of the other rows' (issue 11).
 pub const OBSTACLE_ROW_SCALE: f64 = 100.0;
+
+/// Lift-off: a held object that stands on the table at the start of a bounce problem leaves it
+/// upwards. At `t = 0` every joint is at rest (both profiles of eq. 3 have zero slope there),
+/// so the height of the lowest point of a held cylinder that stands on the table is `z(t) = z(0) + z''(0) t^2 / 2 +
+/// ...`, and the sphere dips into the table between the first two samples when `z''(0) < 0`,
+/// which no row at the samples sees. With `t_b = 0.5` (`v = 1`) the bounce term
+/// `sin^2(pi tau)` gives `theta''(0) = 2 pi^2 (theta_b - theta_0) / T_d^2` and the direct term
+/// none, so `z''(0)` has the sign of `a . (theta_b - theta_0)`, `a` the gradient of the
+/// lowest point's height (its table row's, smoothed) at `theta_0` (and so for every `t_b < 2^(-2/3)`, where the bounce term
+/// leads at small `tau`). Row `k`: `-a_k . (theta_b - theta_0) / 100 mm <= 0`, linear in the
+/// variables. A choice of this project (issue 16: a hand-over starting from a grasp on the
+/// table dipped 0.0004 mm into it at `t = 5 ms`).
+pub struct LiftOffRows {
+    /// Per row: the gradient of the sphere's height with respect to the variables (mm/rad).
+    pub gradients: Vec<Vec<f64>>,
+    /// The variables at `theta_0`.
+    pub x0: Vec<f64>,
+}
+
+impl Block for LiftOffRows {
+    fn eval<S: Scalar>(&self, _: &[usize], x: &[S], out: &mut [S]) {
+        for (o, a) in out.iter_mut().zip(&self.gradients) {
+            let mut s = S::cst(0.0);
+            for ((xi, x0), ai) in x.iter().zip(&self.x0).zip(a) {
+                s += (*xi - *x0) * *ai;
+            }
+            *o = -s * (1.0 / OBSTACLE_ROW_SCALE);
+        }
+    }
+}
+
+/// The height (mm) of the lowest point of the cylinder an arm holds (its table row's,
+/// [`held_table_row`]) at the 11-joint posture read as the bounce variables (7 or 9,
+/// [`ArmKin::vars_of`]) with the rest of `theta0`: a [`autodiff::BlockFn`] whose Jacobian at
+/// `theta_0` gives [`LiftOffRows::gradients`].
+pub struct HeldLowestPoint<'a> {
+    /// The arm, holding a cylinder (its covering of at least 2 spheres).
+    pub kin: &'a ArmKin,
+    /// The start posture (the joints that are not variables).
+    pub theta0: [f64; robot_model::N_JOINTS],
+}
+
+impl autodiff::BlockFn for HeldLowestPoint<'_> {
+    fn eval<S: Scalar>(&self, x: &[S], out: &mut [S]) {
+        let q: [S; robot_model::N_JOINTS] = std::array::from_fn(|j| {
+            if j < 7 {
+                x[j]
+            } else if x.len() == 9 {
+                x[if j == 7 { 7 } else { 8 }]
+            } else {
+                S::cst(self.theta0[j])
+            }
+        });
+        let p = self.kin.spheres(&q);
+        let n = robot_model::N_SPHERES;
+        out[0] = match self.kin.carried.as_ref().filter(|o| o.count >= 2) {
+            Some(o) => -held_table_row(p[n][2], p[n + o.count - 1][2], o, 0.0, 0.0),
+            None => S::cst(f64::INFINITY),
+        };
+    }
+}

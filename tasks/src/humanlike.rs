@@ -83,6 +83,89 @@ pub struct HumanLikeness {
     pub aperture: [f64; 3],
     /// Normalised time of the largest aperture.
     pub max_aperture_tau: f64,
+    /// A movement of both arms (issue 16): the second hand and the synchrony of the two.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second: Option<SecondHand>,
+}
+
+/// The second hand of a movement of both arms, and how the two hands move together.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SecondHand {
+    /// `left` or `right`.
+    pub arm: String,
+    /// Its path length (mm).
+    pub path_length: f64,
+    /// Its largest tangential speed (mm/s).
+    pub peak_speed: f64,
+    /// Normalised time of its largest speed.
+    pub main_peak_tau: f64,
+    /// Its number of speed peaks.
+    pub peaks: usize,
+    /// Its normalised jerk.
+    pub normalised_jerk: f64,
+    /// The second hand's start, main peak and stop less the first hand's, normalised by the
+    /// duration; a hand starts (stops) when it has gone 5 % (95 %) of its path.
+    pub start_lag: f64,
+    /// See `start_lag`.
+    pub peak_lag: f64,
+    /// See `start_lag`.
+    pub stop_lag: f64,
+    /// Correlation of the two speed profiles (1: the same shape).
+    pub speed_correlation: f64,
+}
+
+/// Normalised times at which a hand has gone 5 % and 95 % of its path.
+fn path_start_stop(p: &HandProfile) -> (f64, f64) {
+    let n = p.times.len() - 1;
+    let dur = p.times[n].max(1e-12);
+    let mut cum = vec![0.0; n + 1];
+    for i in 1..=n {
+        cum[i] = cum[i - 1] + dist(p.positions[i - 1], p.positions[i]);
+    }
+    let total = cum[n];
+    let when = |f: f64| {
+        let i = cum.iter().position(|&c| c >= f * total).unwrap_or(n);
+        p.times[i] / dur
+    };
+    (when(0.05), when(0.95))
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).max(1) as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    sab / (saa * sbb).sqrt().max(1e-300)
+}
+
+/// The second hand's measures against the first's.
+fn second_hand(
+    first: &HumanLikeness,
+    p1: &HandProfile,
+    mov: &Mov,
+    robot: &Robot,
+) -> Option<SecondHand> {
+    let view = mov.second_view()?;
+    let p2 = profile(&view, robot, SAMPLES_PER_SEGMENT);
+    let m2 = measure(&view, &p2);
+    let (s1, e1) = path_start_stop(p1);
+    let (s2, e2) = path_start_stop(&p2);
+    Some(SecondHand {
+        arm: view.arm.key().to_string(),
+        path_length: m2.path_length,
+        peak_speed: m2.peak_speed,
+        main_peak_tau: m2.main_peak_tau,
+        peaks: m2.peaks,
+        normalised_jerk: m2.normalised_jerk,
+        start_lag: s2 - s1,
+        peak_lag: m2.main_peak_tau - first.main_peak_tau,
+        stop_lag: e2 - e1,
+        speed_correlation: correlation(&p1.speeds, &p2.speeds),
+    })
 }
 
 /// Resamples movement `mov` on a uniform grid.
@@ -245,6 +328,7 @@ fn measure(mov: &Mov, p: &HandProfile) -> HumanLikeness {
         stop_spread: spread(&stops),
         aperture: [p.apertures[0], p.apertures[amax], p.apertures[n]],
         max_aperture_tau: p.times[amax] / dur,
+        second: None,
     }
 }
 
@@ -252,7 +336,12 @@ fn measure(mov: &Mov, p: &HandProfile) -> HumanLikeness {
 pub fn humanlike(plan: &Plan, robot: &Robot) -> Result<Vec<HumanLikeness>, MalformedPlan> {
     Ok(parse_plan(plan)?
         .iter()
-        .map(|m| measure(m, &profile(m, robot, SAMPLES_PER_SEGMENT)))
+        .map(|m| {
+            let p = profile(m, robot, SAMPLES_PER_SEGMENT);
+            let mut h = measure(m, &p);
+            h.second = second_hand(&h, &p, m, robot);
+            h
+        })
         .collect())
 }
 
@@ -287,6 +376,25 @@ impl fmt::Display for HumanLikeness {
             f,
             "  grip aperture: {:.1} mm at the start, largest {:.1} mm at tau = {:.3}, {:.1} mm at the end",
             self.aperture[0], self.aperture[1], self.max_aperture_tau, self.aperture[2]
-        )
+        )?;
+        if let Some(s) = &self.second {
+            write!(
+                f,
+                "\n  second hand ({}): hand path {:.1} mm, peak speed {:.1} mm/s at tau = {:.3}, {} peak(s), normalised jerk {:.2}\n  \
+                 synchrony of the hands: the {} hand starts {:+.3}, peaks {:+.3}, stops {:+.3} (of T) after the first; speed profiles correlate {:.3}",
+                s.arm,
+                s.path_length,
+                s.peak_speed,
+                s.main_peak_tau,
+                s.peaks,
+                s.normalised_jerk,
+                s.arm,
+                s.start_lag,
+                s.peak_lag,
+                s.stop_lag,
+                s.speed_correlation
+            )?;
+        }
+        Ok(())
     }
 }

@@ -380,4 +380,22 @@ pub struct MovementOut {
     pub left: Vec<Vec<f64>>,
     /// The moving hand's palm point H at each sample (mm).
     pub hand_path: Vec<[f64; 3]>,
+    /// A movement of both arms (issue 16; `kind = "hand_over"` of a scenario's
+    /// `arm = "both"`): the second moving arm. `arm`, `segments`, `hand_path` and `carried` are
+    /// then the receiving arm's, and `idle_carried` and `idle_posture` (its start) the second
+    /// arm's, which moves along `second.segments` during the same interval.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second: Option<SecondArmOut>,
+}
+
+/// The second moving arm of a movement of both arms (issue 16).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SecondArmOut {
+    /// `left` or `right`: the arm that is not the movement's `arm`.
+    pub arm: String,
+    /// Its segments, over the same times as the movement's.
+    pub segments: Vec<SegmentOut>,
+    /// Its palm point H at each sample (mm).
+    pub hand_path: Vec<[f64; 3]>,
 }

@@ -70,7 +70,17 @@ pub fn write_plots(plan: &Plan, robot: &Robot, dir: &Path) -> Result<Vec<PathBuf
     })?;
     let mut out = Vec::new();
     for mov in &movs {
-        let p = profile(mov, robot, SAMPLES_PER_SEGMENT);
+        // Both hands' profiles in a movement of both arms (issue 16), the first arm's first.
+        let mut p = vec![(
+            mov.arm.key().to_string(),
+            profile(mov, robot, SAMPLES_PER_SEGMENT),
+        )];
+        if let Some(second) = mov.second_view() {
+            p.push((
+                second.arm.key().to_string(),
+                profile(&second, robot, SAMPLES_PER_SEGMENT),
+            ));
+        }
         let title = format!("Movement {} ({})", mov.index, mov.name);
         let plots: [(&str, (u32, u32), Drawer); 4] = [
             (
@@ -83,7 +93,11 @@ pub fn write_plots(plan: &Plan, robot: &Robot, dir: &Path) -> Result<Vec<PathBuf
                 (900, 520),
                 Box::new(|a| velocity(a, &title, &p)),
             ),
-            ("joints", (1100, 620), Box::new(|a| joints(a, &title, &p))),
+            (
+                "joints",
+                (1100, 620),
+                Box::new(|a| joints(a, &title, &p[0].1)),
+            ),
             (
                 "scene",
                 (1600, 860),
@@ -170,7 +184,19 @@ fn panel<'a, 'b>(
     Ok(chart)
 }
 
-fn hand_path(root: &Area, title: &str, p: &HandProfile) -> Res {
+/// Colours of the first and the second hand's curves.
+const HAND_COLOURS: [RGBColor; 2] = [BLUE, RGBColor(200, 30, 30)];
+
+/// A curve's label: the hand's, where there are two.
+fn hand_label(what: &str, arm: &str, hands: usize) -> String {
+    if hands > 1 {
+        format!("{what} ({arm} hand)")
+    } else {
+        what.to_string()
+    }
+}
+
+fn hand_path(root: &Area, title: &str, hands: &[(String, HandProfile)]) -> Res {
     let root = root.titled(&format!("{title}: hand path (palm point H)"), (FONT, 22))?;
     let halves = root.split_evenly((1, 2));
     for (area, (b, view)) in halves
@@ -178,26 +204,40 @@ fn hand_path(root: &Area, title: &str, p: &HandProfile) -> Res {
         .zip([(1, "top view (x-y)"), (2, "side view (x-z)")])
     {
         let axis = ["x (mm)", "y (mm)", "z (mm)"];
-        let pts: Vec<(f64, f64)> = p.positions.iter().map(|q| (q[0], q[b])).collect();
+        let curves: Vec<Vec<(f64, f64)>> = hands
+            .iter()
+            .map(|(_, p)| p.positions.iter().map(|q| (q[0], q[b])).collect())
+            .collect();
         let (xr, yr) = equal_aspect(
-            range(pts.iter().map(|q| q.0)),
-            range(pts.iter().map(|q| q.1)),
+            range(curves.iter().flatten().map(|q| q.0)),
+            range(curves.iter().flatten().map(|q| q.1)),
             area.dim_in_pixel(),
         );
         let mut chart = panel(area, view, xr, yr, (axis[0], axis[b]))?;
-        chart
-            .draw_series(LineSeries::new(pts.clone(), BLUE.stroke_width(2)))?
-            .label("path")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        if let (Some(&s), Some(&e)) = (pts.first(), pts.last()) {
+        for (k, ((arm, _), pts)) in hands.iter().zip(&curves).enumerate() {
+            let colour = HAND_COLOURS[k % 2];
             chart
-                .draw_series([Circle::new(s, 6, GREEN.filled())])?
-                .label("start")
-                .legend(|(x, y)| Circle::new((x + 10, y), 5, GREEN.filled()));
-            chart
-                .draw_series([TriangleMarker::new(e, 8, RED.filled())])?
-                .label("end")
-                .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
+                .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))?
+                .label(hand_label("path", arm, hands.len()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        for (k, pts) in curves.iter().enumerate() {
+            let (Some(&s), Some(&e)) = (pts.first(), pts.last()) else {
+                continue;
+            };
+            let start = chart.draw_series([Circle::new(s, 6, GREEN.filled())])?;
+            if k == 0 {
+                start
+                    .label("start")
+                    .legend(|(x, y)| Circle::new((x + 10, y), 5, GREEN.filled()));
+            }
+            let end = chart.draw_series([TriangleMarker::new(e, 8, RED.filled())])?;
+            if k == 0 {
+                end.label("end")
+                    .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
+            }
         }
         chart
             .configure_series_labels()
@@ -210,28 +250,58 @@ fn hand_path(root: &Area, title: &str, p: &HandProfile) -> Res {
     Ok(())
 }
 
-fn velocity(root: &Area, title: &str, p: &HandProfile) -> Res {
-    let t1 = p.times.last().copied().unwrap_or(1.0);
-    let vmax = p.speeds.iter().cloned().fold(0.0, f64::max);
+fn velocity(root: &Area, title: &str, hands: &[(String, HandProfile)]) -> Res {
+    let t1 = hands
+        .iter()
+        .filter_map(|(_, p)| p.times.last().copied())
+        .fold(1e-9, f64::max);
+    let vmax = hands
+        .iter()
+        .flat_map(|(_, p)| p.speeds.iter().cloned())
+        .fold(0.0, f64::max);
+    let which = if hands.len() > 1 {
+        "both hands'"
+    } else {
+        "hand"
+    };
     let mut chart = panel(
         root,
-        &format!("{title}: tangential hand velocity"),
+        &format!("{title}: tangential {which} velocity"),
         (0.0, t1),
         (0.0, (1.08 * vmax).max(1.0)),
         ("t (s)", "hand velocity (mm/s)"),
     )?;
-    let pts: Vec<(f64, f64)> = p
-        .times
-        .iter()
-        .cloned()
-        .zip(p.speeds.iter().cloned())
-        .collect();
-    chart.draw_series(LineSeries::new(pts, BLUE.stroke_width(2)))?;
-    let pk = peaks(&p.speeds, PEAK_FRACTION);
-    chart.draw_series(
-        pk.iter()
-            .map(|&i| Circle::new((p.times[i], p.speeds[i]), 5, RED.filled())),
-    )?;
+    for (k, (arm, p)) in hands.iter().enumerate() {
+        let colour = HAND_COLOURS[k % 2];
+        let pts: Vec<(f64, f64)> = p
+            .times
+            .iter()
+            .cloned()
+            .zip(p.speeds.iter().cloned())
+            .collect();
+        let series = chart.draw_series(LineSeries::new(pts, colour.stroke_width(2)))?;
+        if hands.len() > 1 {
+            series
+                .label(hand_label("speed", arm, hands.len()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        let pk = peaks(&p.speeds, PEAK_FRACTION);
+        chart.draw_series(
+            pk.iter()
+                .map(|&i| Circle::new((p.times[i], p.speeds[i]), 5, BLACK.filled())),
+        )?;
+    }
+    if hands.len() > 1 {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+    }
     Ok(())
 }
 
@@ -426,19 +496,36 @@ fn arm_circles(
 fn scene(root: &Area, title: &str, mov: &Mov, robot: &Robot, table: f64) -> Res {
     let root = root.titled(
         &format!(
-            "{title}: robot and scene ({} arm moving: blue; idle arm: red; carried: green)",
-            mov.arm.key()
+            "{title}: robot and scene ({} arm moving: blue; {}: red; carried: green)",
+            mov.arm.key(),
+            if mov.second.is_some() {
+                "the other arm, moving too"
+            } else {
+                "idle arm"
+            }
         ),
         (FONT, 22),
     )?;
     let (t0, dur) = mov.span();
+    let second = mov.second_view();
     let idle_arm = if mov.arm == Arm::Left {
         Arm::Right
     } else {
         Arm::Left
     };
     let instants: Vec<f64> = (0..4).map(|i| dur * i as f64 / 3.0).collect();
-    let idle = arm_circles(robot, idle_arm, &mov.idle, mov.idle_carried.as_ref());
+    // The idle arm, or the second moving arm of a movement of both arms, at each instant.
+    let idle: Vec<_> = instants
+        .iter()
+        .map(|&t| {
+            arm_circles(
+                robot,
+                idle_arm,
+                &mov.idle_at(t0 + t),
+                mov.idle_carried.as_ref(),
+            )
+        })
+        .collect();
     let moving: Vec<_> = instants
         .iter()
         .map(|&t| {
@@ -450,10 +537,17 @@ fn scene(root: &Area, title: &str, mov: &Mov, robot: &Robot, table: f64) -> Res 
             )
         })
         .collect();
-    let path: Vec<[f64; 3]> = (0..=100)
-        .map(|i| {
-            let q = mov.posture_at(t0 + dur * i as f64 / 100.0);
-            robot.arm(mov.arm).forward(&q).palm()
+    // The moving hand's path, and the second hand's in a movement of both arms.
+    let views: Vec<&Mov> = std::iter::once(mov).chain(second.as_ref()).collect();
+    let paths: Vec<Vec<[f64; 3]>> = views
+        .iter()
+        .map(|m| {
+            (0..=100)
+                .map(|i| {
+                    let q = m.posture_at(t0 + dur * i as f64 / 100.0);
+                    robot.arm(m.arm).forward(&q).palm()
+                })
+                .collect()
         })
         .collect();
     let torso = &robot.torso;
@@ -484,7 +578,7 @@ fn scene(root: &Area, title: &str, mov: &Mov, robot: &Robot, table: f64) -> Res 
             xs.extend(o.iter().map(|p| p.0));
             ys.extend(o.iter().map(|p| p.1));
         }
-        for (s, o) in moving.iter().chain(std::iter::once(&idle)) {
+        for (s, o) in moving.iter().chain(&idle) {
             for (c, r) in s.iter().chain(o) {
                 xs.extend([c[0] - r, c[0] + r]);
                 ys.extend([c[b] - r, c[b] + r]);
@@ -544,14 +638,16 @@ fn scene(root: &Area, title: &str, mov: &Mov, robot: &Robot, table: f64) -> Res 
                 }
                 Ok(())
             };
-            draw_set(&idle.0, RED)?;
-            draw_set(&idle.1, GREEN)?;
+            draw_set(&idle[i].0, RED)?;
+            draw_set(&idle[i].1, GREEN)?;
             draw_set(&moving[i].0, BLUE)?;
             draw_set(&moving[i].1, GREEN)?;
-            chart.draw_series(LineSeries::new(
-                path.iter().map(|p| (p[0], p[b])),
-                BLACK.mix(0.5).stroke_width(1),
-            ))?;
+            for path in &paths {
+                chart.draw_series(LineSeries::new(
+                    path.iter().map(|p| (p[0], p[b])),
+                    BLACK.mix(0.5).stroke_width(1),
+                ))?;
+            }
         }
     }
     Ok(())

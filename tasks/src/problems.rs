@@ -5,8 +5,8 @@ use crate::costs::{add_terms, CostContext, CostUse};
 use crate::error::PlanError;
 use crate::expr::ProblemKind;
 use crate::families::{
-    CollisionRows, ObstacleRows, OtherArmRows, PoseMode, PoseRows, TableRows, TargetRows,
-    TorsoRows, TrajectoryJoints,
+    CollisionRows, HeldLowestPoint, LiftOffRows, ObstacleRows, OtherArmRows, PoseMode, PoseRows,
+    TableRows, TargetRows, TorsoRows, TrajectoryJoints,
 };
 use crate::kin::{ArmKin, Layout};
 use crate::trajectory::{bounce, direct, samples, Timing};
@@ -683,16 +683,7 @@ pub fn add_final_arm(
         .upper(&hi)
         .start(&start)
         .add()?;
-    add_costs(
-        m,
-        &kin,
-        setting,
-        theta.all(),
-        name,
-        &start,
-        None,
-        settings,
-    )?;
+    add_costs(m, &kin, setting, theta.all(), name, &start, None, settings)?;
     let pose = PoseRows {
         kin: kin.clone(),
         x_tar: target.x_tar,
@@ -943,6 +934,7 @@ pub fn add_bounce_arm(
         settings.sample_margin,
         pairs,
     )?;
+    add_lift_off(m, robot, &kin, setting, theta.all())?;
     if let Some(tc) = target {
         // The contact posture's clearances: the final posture of a grasp, the start of a
         // release (sample n_t or 0: the same for every value of the bounce variables).
@@ -989,4 +981,51 @@ pub fn add_bounce_arm(
         }
     }
     Ok((theta, kin))
+}
+
+/// A held cylinder whose lowest point is closer than this to the table at the start stands on
+/// it (mm).
+const STANDING: f64 = 1e-3;
+
+/// The family `lift_off` ([`LiftOffRows`]) when the held cylinder stands on the table at the
+/// start posture.
+fn add_lift_off(
+    m: &mut Model,
+    robot: &Robot,
+    kin: &ArmKin,
+    setting: &ArmSetting,
+    x: Sel,
+) -> Result<(), PlanError> {
+    if setting.carried.as_ref().is_none_or(|o| o.count < 2) {
+        return Ok(());
+    }
+    let q0 = setting.theta0;
+    let f = HeldLowestPoint { kin, theta0: q0 };
+    let x0 = kin.vars_of(&q0);
+    let n = x0.len();
+    let (mut low, mut grad) = ([0.0], vec![0.0; n]);
+    autodiff::jacobian(&f, &x0, &mut low, &mut grad);
+    // The smoothed row puts the cylinder at most HELD_TABLE_SMOOTHING (h + r) lower.
+    let slack = crate::families::HELD_TABLE_SMOOTHING
+        * setting
+            .carried
+            .as_ref()
+            .map_or(0.0, |o| o.half_height + o.cylinder_radius);
+    if !(low[0] - robot.table_height < STANDING + slack) {
+        return Ok(());
+    }
+    m.constraints(
+        "lift_off",
+        IndexSet::named("k", &["held_object"]),
+        LiftOffRows {
+            gradients: vec![grad],
+            x0,
+        },
+    )
+    .block_dims(0)
+    .reads(&[x])
+    .class(Class::Linear)
+    .upper(0.0)
+    .add()?;
+    Ok(())
 }

@@ -136,6 +136,43 @@ pub enum MovementKind {
     /// Release what the hand holds (the other hand keeps it) and go back to the home posture
     /// (Pb with the home posture as the final one).
     ReturnHome,
+    /// Both arms at once (issue 16): the hand holding `object` carries it so that its centre
+    /// ends at `to` while the other hand reaches for it there and grasps it with `grip`; one
+    /// joint final posture problem and one joint bounce problem of both arms
+    /// (`tasks::sequence::both`). (A [`MovementKind::Transport`] of both arms carries an object
+    /// both hands hold.)
+    HandOver {
+        /// The object.
+        object: String,
+        /// Where the hands meet: the object's final centre (mm).
+        to: [f64; 3],
+        /// The receiving hand's grip.
+        grip: Grip,
+    },
+}
+
+/// The roles of the two hands in a movement of both arms (issue 16): symmetric (the default:
+/// both arms' cost terms with their weights), or a leading hand whose terms weigh
+/// `lead_weight` times more, and the weight of the arrival synchrony term (0: none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Roles {
+    /// The leading hand, if any.
+    pub lead: Option<Arm>,
+    /// Factor on the leading hand's cost terms (> 0; 1 without a lead).
+    pub lead_weight: f64,
+    /// Weight of `arrival_synchrony` in the joint bounce problem (>= 0).
+    pub synchrony: f64,
+}
+
+impl Default for Roles {
+    /// Symmetric, without the synchrony term.
+    fn default() -> Self {
+        Self {
+            lead: None,
+            lead_weight: 1.0,
+            synchrony: 0.0,
+        }
+    }
 }
 
 /// One movement of the sequence.
@@ -143,10 +180,12 @@ pub enum MovementKind {
 pub struct MovementSpec {
     /// Its name.
     pub name: String,
-    /// The moving arm.
-    pub arm: Arm,
+    /// The moving arm; `None`: both arms (`arm = "both"`).
+    pub arm: Option<Arm>,
     /// What it does.
     pub kind: MovementKind,
+    /// The roles of the hands in a movement of both arms (symmetric for one arm).
+    pub roles: Roles,
 }
 
 /// The solver and the options of each solver (issue 12, item 8).

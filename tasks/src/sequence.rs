@@ -18,6 +18,9 @@ use backends::{Solver, Start};
 use nlp_core::Problem;
 use robot_model::{Arm, CarriedObject, Frame, N_JOINTS};
 
+mod both;
+pub use both::{HELD_TOGETHER, HELD_TOGETHER_AXIS};
+
 /// The most spheres a carried cylinder is covered with (issue 11: the count in 1..=this with the
 /// smallest largest excess, [`CarriedObject::covering`]; the cap is the expression
 /// vocabulary's `object1..object5`). aros-facts.md's model, "the carried column as 5 spheres
@@ -824,7 +827,8 @@ impl Planner<'_> {
                 .collect();
             crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &held)
         };
-        for arm in [mv.arm, other(mv.arm)] {
+        let first = mv.arm.unwrap_or(Arm::Right);
+        for arm in [first, other(first)] {
             let obstacles: Vec<_> = world
                 .objects
                 .iter()
@@ -895,7 +899,21 @@ impl Planner<'_> {
     ) -> Result<MovementOut, PlanError> {
         let sc = self.sc;
         let settings = &sc.settings;
-        let arm = mv.arm;
+        let arm = match (mv.arm, &mv.kind) {
+            (Some(arm), _) => arm,
+            (None, MovementKind::HandOver { object, to, grip }) => {
+                return self.hand_over_both(index, mv, world, object, *to, *grip, mv.roles)
+            }
+            (None, MovementKind::Transport { object, to }) => {
+                return self.transport_both(index, mv, world, object, *to, mv.roles)
+            }
+            (None, _) => {
+                return Err(PlanError::HandOver {
+                    movement: index,
+                    message: "a movement of both arms is a `hand_over` or a `transport`".into(),
+                })
+            }
+        };
         let robot = &sc.robot;
         let theta0 = world.posture[slot(arm)];
         let mut problems = Vec::new();
@@ -1064,6 +1082,12 @@ impl Planner<'_> {
                 placed.placed_by = Some(arm);
                 world.posture[slot(arm)] = theta2;
             }
+            MovementKind::HandOver { .. } => {
+                return Err(PlanError::HandOver {
+                    movement: index,
+                    message: "a `hand_over` moves both arms (`arm = \"both\"`)".into(),
+                })
+            }
             MovementKind::ReturnHome => {
                 // Release what this hand holds together with the other hand.
                 let mut released = Vec::new();
@@ -1141,6 +1165,7 @@ impl Planner<'_> {
                 MovementKind::Transport { .. } => "transport",
                 MovementKind::TransportPlace { .. } => "transport_place",
                 MovementKind::ReturnHome => "return_home",
+                MovementKind::HandOver { .. } => "hand_over",
             }
             .to_string(),
             arm: arm.key().to_string(),
@@ -1156,6 +1181,7 @@ impl Planner<'_> {
             right,
             left,
             hand_path,
+            second: None,
         })
     }
 }

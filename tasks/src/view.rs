@@ -303,6 +303,8 @@ pub struct MovementView {
     pub frame_count: usize,
     /// The plan's hand path (palm point H at each sample).
     pub hand_path: Vec<[f64; 3]>,
+    /// The second hand's path in a movement of both arms (issue 16); empty otherwise.
+    pub second_hand_path: Vec<[f64; 3]>,
     /// The moving arm at each bounce posture.
     pub ghosts: Vec<ArmView>,
     /// The targets.
@@ -632,12 +634,20 @@ pub fn view_data(
         let duration = span.max(raw.times[n - 1]);
         let first_frame = frames.len();
         let mut min_clearance: Option<ClearanceView> = None;
-        let geometry = Geometry::new(mov, robot, plan.table_height);
+        let mut geometry = Geometry::new(mov, robot, plan.table_height);
         for i in 0..n {
             let right = posture(&format!("{f}.right[{i}]"), &raw.right[i]).map_err(malformed)?;
             let left = posture(&format!("{f}.left[{i}]"), &raw.left[i]).map_err(malformed)?;
             let t = raw.times[i];
-            let q = if mov.arm == Arm::Right { right } else { left };
+            let (q, q_other) = if mov.arm == Arm::Right {
+                (right, left)
+            } else {
+                (left, right)
+            };
+            // In a movement of both arms the other arm moves too (issue 16).
+            if mov.second.is_some() {
+                geometry = Geometry::at(mov, robot, plan.table_height, &q_other);
+            }
             let c = clearance(&geometry, &q, t_seq + t);
             if let Some(c) = &c {
                 if min_clearance.as_ref().is_none_or(|m| c.value < m.value) {
@@ -677,10 +687,22 @@ pub fn view_data(
             first_frame,
             frame_count: n,
             hand_path: raw.hand_path.iter().map(|p| rp(*p)).collect(),
+            second_hand_path: raw
+                .second
+                .as_ref()
+                .map_or(Vec::new(), |s| s.hand_path.iter().map(|p| rp(*p)).collect()),
+            // Both arms' bounce postures in a movement of both arms.
             ghosts: mov
                 .segs
                 .iter()
-                .filter_map(|g| g.thetab.as_ref().map(|b| arm_view(model, b)))
+                .map(|g| (g, model))
+                .chain(
+                    mov.second
+                        .iter()
+                        .flatten()
+                        .map(|g| (g, robot.arm(other(mov.arm)))),
+                )
+                .filter_map(|(g, model)| g.thetab.as_ref().map(|b| arm_view(model, b)))
                 .collect(),
             targets: mov
                 .segs

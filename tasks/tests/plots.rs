@@ -86,6 +86,7 @@ fn plan() -> Plan {
             right: vec![],
             left: vec![],
             hand_path: vec![],
+            second: None,
         }],
         ..common::plan(common::GOOD, None)
     }

@@ -211,6 +211,9 @@ pub(crate) struct Mov {
     /// Scene objects with their exemption (`grasped`, `support`) if any; `carried` ones are
     /// left out.
     pub scene: Vec<(String, Solid, Option<String>)>,
+    /// A movement of both arms (issue 16): the segments of the second moving arm (the
+    /// "idle" one of the fields above, whose `idle` posture is then its start).
+    pub second: Option<Vec<Seg>>,
 }
 
 impl Mov {
@@ -225,20 +228,41 @@ impl Mov {
         if m.segments.is_empty() {
             return Err(bad(format!("{f}.segments"), "is empty"));
         }
-        let mut segs = Vec::with_capacity(m.segments.len());
-        for (s, seg) in m.segments.iter().enumerate() {
-            let seg = Seg::parse(&format!("{f}.segments[{s}]"), seg)?;
-            if let Some(prev) = segs.last() {
-                let prev: &Seg = prev;
-                if seg.t_start < prev.t_start {
+        let parse_segs = |field: &str, list: &[SegmentOut]| -> Result<Vec<Seg>, MalformedPlan> {
+            let mut segs: Vec<Seg> = Vec::with_capacity(list.len());
+            for (s, seg) in list.iter().enumerate() {
+                let seg = Seg::parse(&format!("{field}[{s}]"), seg)?;
+                if let Some(prev) = segs.last() {
+                    if seg.t_start < prev.t_start {
+                        return Err(bad(
+                            format!("{field}[{s}].t_start"),
+                            "is before the previous segment's",
+                        ));
+                    }
+                }
+                segs.push(seg);
+            }
+            Ok(segs)
+        };
+        let segs = parse_segs(&format!("{f}.segments"), &m.segments)?;
+        let second = match &m.second {
+            None => None,
+            Some(sec) => {
+                if sec.arm != other {
                     return Err(bad(
-                        format!("{f}.segments[{s}].t_start"),
-                        "is before the previous segment's",
+                        format!("{f}.second.arm"),
+                        format!(
+                            "is `{}`, expected `{other}` (the arm that is not `arm`)",
+                            sec.arm
+                        ),
                     ));
                 }
+                if sec.segments.is_empty() {
+                    return Err(bad(format!("{f}.second.segments"), "is empty"));
+                }
+                Some(parse_segs(&format!("{f}.second.segments"), &sec.segments)?)
             }
-            segs.push(seg);
-        }
+        };
         for (e, (name, reason)) in m.exempt.iter().enumerate() {
             if !matches!(
                 reason.as_str(),
@@ -304,7 +328,39 @@ impl Mov {
                 None => None,
             },
             scene,
+            second,
         })
+    }
+
+    /// A movement of both arms seen from its second arm (issue 16): that arm's segments as
+    /// the movement's, the first arm's as `second`, the carried objects swapped; `None` for a
+    /// movement of one arm.
+    pub fn second_view(&self) -> Option<Mov> {
+        let second = self.second.as_ref()?;
+        Some(Mov {
+            index: self.index,
+            name: self.name.clone(),
+            arm: match self.arm {
+                Arm::Left => Arm::Right,
+                Arm::Right => Arm::Left,
+            },
+            idle: self.segs[0].theta0,
+            segs: second.clone(),
+            carried: self.idle_carried.clone(),
+            idle_carried: self.carried.clone(),
+            idle_carried_reason: None,
+            scene: self.scene.clone(),
+            second: Some(self.segs.clone()),
+        })
+    }
+
+    /// The other arm's posture at time `t` (s): its segments' for a movement of both arms,
+    /// else the idle posture.
+    pub fn idle_at(&self, t: f64) -> [f64; N_JOINTS] {
+        match &self.second {
+            Some(segs) => posture_in(segs, t),
+            None => self.idle,
+        }
     }
 
     /// Start time and duration of the movement (s).
@@ -321,14 +377,19 @@ impl Mov {
     /// The moving arm's posture at time `t` (s): the last segment started by `t`, its
     /// normalised time clamped to [0, 1].
     pub fn posture_at(&self, t: f64) -> [f64; N_JOINTS] {
-        let seg = self
-            .segs
-            .iter()
-            .rev()
-            .find(|s| s.t_start <= t + 1e-12)
-            .unwrap_or(&self.segs[0]);
-        seg.posture(((t - seg.t_start) / seg.td).clamp(0.0, 1.0))
+        posture_in(&self.segs, t)
     }
+}
+
+/// The posture at time `t` (s) of an arm moving along `segs` (not empty): the last segment
+/// started by `t`, its normalised time clamped to [0, 1].
+fn posture_in(segs: &[Seg], t: f64) -> [f64; N_JOINTS] {
+    let seg = segs
+        .iter()
+        .rev()
+        .find(|s| s.t_start <= t + 1e-12)
+        .unwrap_or(&segs[0]);
+    seg.posture(((t - seg.t_start) / seg.td).clamp(0.0, 1.0))
 }
 
 /// Validates the whole plan (schema aside) and returns its movements.

@@ -1,7 +1,7 @@
 //! The scenario file as written (serde) and its conversion, value by value, into the
 //! validated types of [`super`].
 
-use super::{Grip, MovementKind, MovementSpec, SceneObject};
+use super::{Grip, MovementKind, MovementSpec, Roles, SceneObject};
 use crate::problems::PlannerSettings;
 use robot_model::{Arm, Robot, Solid, SolidKind};
 use serde::Deserialize;
@@ -135,6 +135,20 @@ pub(super) struct RawMovement {
     pub(super) approach: Option<f64>,
     #[serde(default)]
     pub(super) support: Option<String>,
+    #[serde(default)]
+    pub(super) roles: Option<RawRoles>,
+}
+
+/// The roles of the two hands in a movement of both arms (issue 16).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRoles {
+    #[serde(default)]
+    pub(super) lead: Option<String>,
+    #[serde(default)]
+    pub(super) lead_weight: Option<f64>,
+    #[serde(default)]
+    pub(super) synchrony: Option<f64>,
 }
 
 pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -285,15 +299,32 @@ pub(super) fn movement(
 ) -> Result<MovementSpec, (String, String)> {
     let err = |f: &str, msg: String| (f.to_string(), msg);
     let arm = match m.arm.as_str() {
-        "left" => Arm::Left,
-        "right" => Arm::Right,
+        "left" => Some(Arm::Left),
+        "right" => Some(Arm::Right),
+        "both" => None,
         other => {
             return Err(err(
                 "arm",
-                format!("`{other}` is neither `left` nor `right`"),
+                format!("`{other}` is not `left`, `right` or `both`"),
             ))
         }
     };
+    if arm.is_some() && m.roles.is_some() {
+        return Err(err(
+            "roles",
+            "applies to a movement of both arms (`arm = \"both\"`) only".into(),
+        ));
+    }
+    if arm.is_none() && !matches!(m.kind.as_str(), "hand_over" | "transport") {
+        return Err(err(
+            "kind",
+            format!(
+                "`{}` with `arm = \"both\"`: the movements of both arms at once are `hand_over` and `transport`",
+                m.kind
+            ),
+        ));
+    }
+    let roles = roles(m.roles.as_ref())?;
     let object = || -> Result<String, (String, String)> {
         let name = m
             .object
@@ -390,11 +421,38 @@ pub(super) fn movement(
             }
         }
         "return_home" => MovementKind::ReturnHome,
+        "hand_over" if arm.is_none() => {
+            let g = m
+                .grip
+                .as_ref()
+                .ok_or_else(|| err("grip", "missing (the receiving hand's grip)".into()))?;
+            let x7_sign = match g.x7.as_str() {
+                "up" => 1.0,
+                "down" => -1.0,
+                other => {
+                    return Err(err(
+                        "grip.x7",
+                        format!("`{other}` is neither `up` nor `down`"),
+                    ))
+                }
+            };
+            if !g.offset.is_finite() {
+                return Err(err("grip.offset", "must be finite".into()));
+            }
+            MovementKind::HandOver {
+                object: object()?,
+                to: to()?,
+                grip: Grip {
+                    offset: g.offset,
+                    x7_sign,
+                },
+            }
+        }
         other => {
             return Err(err(
                 "kind",
                 format!(
-                "`{other}` is not one of reach_to_grasp, transport, transport_place, return_home"
+                "`{other}` is not one of reach_to_grasp, transport, transport_place, return_home (one arm), hand_over (both arms)"
             ),
             ))
         }
@@ -403,5 +461,47 @@ pub(super) fn movement(
         name: m.name.clone(),
         arm,
         kind,
+        roles,
+    })
+}
+
+/// The roles of the hands (`roles = { lead, lead_weight, synchrony }`), symmetric without.
+fn roles(r: Option<&RawRoles>) -> Result<Roles, (String, String)> {
+    let err = |f: &str, msg: String| (f.to_string(), msg);
+    let lead = match r.and_then(|r| r.lead.as_deref()) {
+        None | Some("none") => None,
+        Some("left") => Some(Arm::Left),
+        Some("right") => Some(Arm::Right),
+        Some(other) => {
+            return Err(err(
+                "roles.lead",
+                format!("`{other}` is not `left`, `right` or `none`"),
+            ))
+        }
+    };
+    let lead_weight = r.and_then(|r| r.lead_weight).unwrap_or(1.0);
+    if !(lead_weight.is_finite() && lead_weight > 0.0) {
+        return Err(err(
+            "roles.lead_weight",
+            format!("must be finite and positive, not {lead_weight}"),
+        ));
+    }
+    if lead.is_none() && r.and_then(|r| r.lead_weight).is_some() {
+        return Err(err(
+            "roles.lead_weight",
+            "needs `roles.lead` (the hand whose cost terms it weighs)".into(),
+        ));
+    }
+    let synchrony = r.and_then(|r| r.synchrony).unwrap_or(0.0);
+    if !(synchrony.is_finite() && synchrony >= 0.0) {
+        return Err(err(
+            "roles.synchrony",
+            format!("must be finite and >= 0, not {synchrony}"),
+        ));
+    }
+    Ok(Roles {
+        lead,
+        lead_weight,
+        synchrony,
     })
 }

@@ -87,6 +87,7 @@ pub fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
         right: vec![],
         left: vec![],
         hand_path: vec![],
+        second: None,
     };
     fill_samples(&mut m, 20);
     Plan {
