@@ -272,9 +272,12 @@ struct Vertex {
 /// weights on the smallest subset that holds it, or `None` when the origin is inside a
 /// tetrahedron of `s`. Every subset is tried (at most 15): the nearest point of a hull lies in
 /// the relative interior of one face, where its weights on that face are all positive.
-fn nearest(s: &[Vertex]) -> Option<(Vec<(usize, f64)>, [f64; 3])> {
+/// Barycentric weights `(vertex, weight)` of a point of the hull.
+type Weights = Vec<(usize, f64)>;
+
+fn nearest(s: &[Vertex]) -> Option<(Weights, [f64; 3])> {
     let n = s.len();
-    let mut best: Option<(Vec<(usize, f64)>, [f64; 3], f64)> = None;
+    let mut best: Option<(Weights, [f64; 3], f64)> = None;
     for mask in 1u32..(1 << n) {
         let idx: Vec<usize> = (0..n).filter(|i| mask & (1 << i) != 0).collect();
         let k = idx.len();
@@ -292,10 +295,8 @@ fn nearest(s: &[Vertex]) -> Option<(Vec<(usize, f64)>, [f64; 3])> {
         }
         let Some(l) = solve(&mut a, m) else { continue };
         let l0 = 1.0 - l[..m].iter().sum::<f64>();
-        if l0 <= 0.0 || l[..m].iter().any(|&v| v <= 0.0) {
-            if k > 1 {
-                continue;
-            }
+        if (l0 <= 0.0 || l[..m].iter().any(|&v| v <= 0.0)) && k > 1 {
+            continue;
         }
         let mut weights = vec![(idx[0], l0)];
         weights.extend(idx[1..].iter().zip(&l[..m]).map(|(&i, &v)| (i, v)));

@@ -1011,7 +1011,7 @@ fn add_lift_off(
             .carried
             .as_ref()
             .map_or(0.0, |o| o.half_height + o.cylinder_radius);
-    if !(low[0] - robot.table_height < STANDING + slack) {
+    if low[0] - robot.table_height >= STANDING + slack {
         return Ok(());
     }
     m.constraints(
