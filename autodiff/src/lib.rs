@@ -16,7 +16,8 @@
 //!   past the 9th): about 1.5x faster than `Dual2SVec64<9>` on a 9-input chain, equal to 1e-12;
 //!   `nlp-core` uses it (issue 6);
 //! * [`check_block`] compares the Jacobian and [`hessian_weighted_ff`] against central finite
-//!   differences.
+//!   differences (and, for an entry they do not confirm, at a tenth of the step, row by row and
+//!   one-sided: an exact derivative at a kink).
 //!
 //! ```
 //! use autodiff::{jacobian, BlockFn, Scalar};
@@ -41,7 +42,7 @@
 mod check;
 mod drivers;
 
-pub use check::{check_block, CheckOptions, DerivativeCheck, WorstEntry};
+pub use check::{check_block, CheckOptions, DerivativeCheck, Difference, KinkEntry, WorstEntry};
 pub use drivers::{
     hessian_weighted, hessian_weighted_ff, jacobian, values, EXACT_WIDTHS, MAX_STATIC_INPUTS,
 };

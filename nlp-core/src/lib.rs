@@ -65,7 +65,7 @@ mod second_order;
 mod stats;
 mod vars;
 
-pub use autodiff::{CheckOptions, Scalar, WorstEntry};
+pub use autodiff::{CheckOptions, Difference, KinkEntry, Scalar, WorstEntry};
 pub use block::Block;
 pub use error::{EvalError, ModelError};
 pub use index::{Dim, IndexRange, IndexSet};

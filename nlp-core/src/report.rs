@@ -4,7 +4,7 @@
 use crate::model::Class;
 use crate::problem::{Compiled, Problem};
 use crate::EvalError;
-use autodiff::{CheckOptions, WorstEntry};
+use autodiff::{CheckOptions, KinkEntry, WorstEntry};
 use std::fmt;
 
 /// Statistics of a compiled problem, like AMPL's `option show_stats 1`.
@@ -207,6 +207,14 @@ pub struct FamilyCheck {
     pub hessian: (WorstEntry, String),
     /// For a family declared linear: the largest Hessian entry found (should be 0).
     pub curvature_if_linear: f64,
+    /// Entries within tolerance only at a tenth of the step ([`autodiff::Difference::CentralFine`])
+    /// or, for the Hessian, output by output ([`autodiff::check_block`]).
+    pub refined: usize,
+    /// Entries within tolerance only by one-sided differences, at a kink
+    /// ([`autodiff::Difference::OneSided`]).
+    pub one_sided: usize,
+    /// The kink whose central difference was farthest off, with its block label.
+    pub worst_kink: Option<(KinkEntry, String)>,
     /// Within tolerance, and no curvature in a linear family.
     pub passed: bool,
 }
@@ -388,7 +396,10 @@ impl Problem {
     }
 
     /// Compares the exact derivatives of every family and term with central differences at `x`
-    /// (all blocks; the Hessian with deterministic pseudo-random weights in [0.5, 1.5]).
+    /// (all blocks; the Hessian with deterministic pseudo-random weights in [0.5, 1.5]); an
+    /// entry outside the tolerance gets a second look at a tenth of the step and then with
+    /// one-sided differences, for a kink at `x` ([`autodiff::check_block`]), counted in
+    /// [`FamilyCheck::refined`] and [`FamilyCheck::one_sided`].
     pub fn check_derivatives(
         &self,
         x: &[f64],
@@ -418,6 +429,9 @@ impl Problem {
                 jacobian: (WorstEntry::default(), String::new()),
                 hessian: (WorstEntry::default(), String::new()),
                 curvature_if_linear: 0.0,
+                refined: 0,
+                one_sided: 0,
+                worst_kink: None,
                 passed: true,
             };
             for (b, p) in c.plans.iter().enumerate() {
@@ -439,6 +453,14 @@ impl Problem {
                 }
                 if worse(chk.hessian.error, fc.hessian.0.error) {
                     fc.hessian = (chk.hessian.clone(), label.clone());
+                }
+                fc.refined += chk.refined;
+                fc.one_sided += chk.one_sided;
+                if let Some(k) = chk.worst_kink {
+                    let off = |k: &KinkEntry| (k.ad - k.central).abs() / (1.0 + k.central.abs());
+                    if fc.worst_kink.as_ref().is_none_or(|(w, _)| off(w) < off(&k)) {
+                        fc.worst_kink = Some((k, label.clone()));
+                    }
                 }
                 if c.entry.class == Class::Linear {
                     let k = local.len();

@@ -484,4 +484,63 @@ mod tests {
             assert!((d - r).abs() < 1e-9 * (1.0 + r.abs()), "{y:?}: {d} vs {r}");
         }
     }
+
+    /// The box distance as a block of the three local coordinates.
+    struct BoxSd([f64; 3]);
+    impl autodiff::BlockFn for BoxSd {
+        fn eval<S: Scalar>(&self, x: &[S], out: &mut [S]) {
+            out[0] = box_signed_distance(self.0, &[x[0], x[1], x[2]]);
+        }
+    }
+
+    /// The finding of 2026-12-16 (`check-terms` on the toy-vehicle scenario, P2a): a carried
+    /// sphere at the local point (-50, 530, 22.5) of nut2 (half-sizes 50, 43.5, 20 mm) lies on
+    /// the plane `|q_x| = half_x`, the border between the region nearest to an edge (`d_y`,
+    /// `d_z` > 0, distance `sqrt(d_y^2 + d_z^2)`) and the one nearest to a corner (`d_x` > 0
+    /// too). The distance is continuously differentiable there, and its dual gradient is exact;
+    /// its second derivative in `q_x` jumps from 0 (edge, the branch the point is in) to
+    /// `1 / sd` (corner). The dual derivatives are those of the edge side.
+    #[test]
+    fn box_distance_on_the_border_of_an_edge_and_a_corner_region_is_exact_one_sided() {
+        use autodiff::{check_block, hessian_weighted, jacobian, CheckOptions};
+        let half = [50.0, 43.5, 20.0];
+        let q = [-50.0, 530.0, 22.5];
+        let f = BoxSd(half);
+        let (mut v, mut g, mut hm) = ([0.0], [0.0; 3], [0.0; 9]);
+        jacobian(&f, &q, &mut v, &mut g);
+        hessian_weighted(&f, &q, &[1.0], &mut hm);
+        let sd = |x: f64| box_signed_distance(half, &[x, q[1], q[2]]);
+        let h = 1e-3;
+        // The gradient: both sides' second-order one-sided differences agree with it (a
+        // continuous first derivative, here 0 along x).
+        let fw = (-3.0 * sd(q[0]) + 4.0 * sd(q[0] + h) - sd(q[0] + 2.0 * h)) / (2.0 * h);
+        let bw = (3.0 * sd(q[0]) - 4.0 * sd(q[0] - h) + sd(q[0] - 2.0 * h)) / (2.0 * h);
+        assert!(
+            g[0].abs() < 1e-12 && fw.abs() < 1e-9 && bw.abs() < 1e-9,
+            "{g:?} {fw} {bw}"
+        );
+        // The second derivative along x: 0 on the edge side (q_x > -50), 1/sd on the corner
+        // side; the dual's is the edge side's.
+        let second = |t: f64| (sd(q[0] + t) - 2.0 * sd(q[0]) + sd(q[0] - t)) / (t * t);
+        let edge = 2.0 * (sd(q[0] + h) - sd(q[0])) / (h * h);
+        let corner = 2.0 * (sd(q[0] - h) - sd(q[0])) / (h * h);
+        assert!(hm[0] == 0.0 && edge.abs() < 1e-6, "{} {edge}", hm[0]);
+        assert!(
+            (corner - 1.0 / v[0]).abs() < 1e-5 / v[0],
+            "{corner} vs {}",
+            1.0 / v[0]
+        );
+        // Central second differences average the two sides at any step: the kink.
+        assert!((second(h) - 0.5 / v[0]).abs() < 1e-5 / v[0]);
+        // The library's check says so: passed, with one-sided entries.
+        let c = check_block(&f, 1, &q, &[1.0], &CheckOptions::default());
+        assert!(c.passed && c.one_sided > 0, "{c:?}");
+        let k = c.worst_kink.unwrap();
+        assert!(k.hessian && (k.row, k.col) == (0, 0), "{k:?}");
+        // A millimetre off the border on either side: plain central differences.
+        for x in [-51.0, -49.0] {
+            let c = check_block(&f, 1, &[x, q[1], q[2]], &[1.0], &CheckOptions::default());
+            assert!(c.passed && c.one_sided == 0 && c.refined == 0, "{x}: {c:?}");
+        }
+    }
 }
