@@ -1,6 +1,11 @@
 //! `bimanual check-terms` (issue 13, item 6): the exact derivatives of every cost term and
 //! every constraint family of every problem of a scenario, against central differences, at the
-//! problem's start ([`nlp_core::Problem::check_derivatives`], the library's own check).
+//! problem's start ([`nlp_core::Problem::check_derivatives`], the library's own check). An
+//! entry that central differences at the default step do not confirm is looked at again at a
+//! tenth of the step, then with one-sided differences: a kink at the start (the exact distance
+//! to a box or a cylinder changes its formula across the borders of the regions nearest to a
+//! face, an edge or a corner) is reported as such, with the differences on each side, and
+//! passes only where the exact derivative agrees with one of them.
 //!
 //! The sequence is planned with the scenario's solver, going on from the best point found of a
 //! problem it does not solve, so that every problem is built as the planner builds it (its
@@ -43,6 +48,11 @@ impl ProblemCheck {
                 for c in checks {
                     let (j, jb) = &c.jacobian;
                     let (h, hb) = &c.hessian;
+                    let verdict = match (c.passed, c.one_sided) {
+                        (false, _) => "FAILED".to_string(),
+                        (true, 0) => "ok".to_string(),
+                        (true, n) => format!("ok at a kink ({n} one-sided)"),
+                    };
                     out.push(format!(
                         "{:<8} {:<28} {:>6} {:>9.1e} {:>9.1e} {:<24} {}",
                         self.problem,
@@ -51,7 +61,7 @@ impl ProblemCheck {
                         j.error,
                         h.error,
                         if jb.is_empty() { "-" } else { jb.as_str() },
-                        if c.passed { "ok" } else { "FAILED" }
+                        verdict
                     ));
                     if !c.passed {
                         out.push(format!(
@@ -59,6 +69,20 @@ impl ProblemCheck {
                             j.row, j.col, j.ad, j.fd, h.row, h.col, h.ad, h.fd,
                             if hb.is_empty() { "-" } else { hb.as_str() },
                             c.curvature_if_linear
+                        ));
+                    }
+                    if c.refined > 0 {
+                        out.push(format!(
+                            "  {} entries within tolerance only at a tenth of the step or, for the Hessian, row by row (large higher derivatives, cancellation between rows, or a kink within the step)",
+                            c.refined
+                        ));
+                    }
+                    if let Some((k, b)) = &c.worst_kink {
+                        out.push(format!(
+                            "  {} entries at a kink: central differences straddle it, one-sided ones agree with the exact derivative; worst: {} [{}, {}] of row {} (block {}) exact {:.9e} central {:.9e} forward {:.9e} backward {:.9e}",
+                            c.one_sided,
+                            if k.hessian { "Hessian" } else { "Jacobian" },
+                            k.row, k.col, k.output, b, k.ad, k.central, k.forward, k.backward
                         ));
                     }
                 }

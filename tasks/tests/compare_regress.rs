@@ -482,3 +482,49 @@ fn check_terms_checks_every_term_and_family_of_every_problem() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The finding of 2026-12-16: `check-terms` on the whole toy-vehicle scenario (N_T = 20, every
+/// start, every movement) passes for every problem. P2a starts at the column's grasp posture,
+/// where the carried column's covering spheres lie exactly on the plane of nut2's face
+/// (x = 725 mm: the column's centre, nut2's centre less its half-size 50 mm), the border
+/// between the regions nearest to nut2's edge and to its corners: the exact distance is
+/// continuously differentiable there but its second derivative jumps, so central
+/// differences straddle a kink; the check says so (one-sided differences agree with the exact
+/// derivative) instead of failing. About 7 s in the dev profile on the 2-core machine.
+#[test]
+fn check_terms_passes_on_the_whole_toy_vehicle_scenario() {
+    let sc = root().join("scenarios/toy-vehicle.toml");
+    let out = bimanual(&["check-terms", s(&sc)]);
+    let all = text(&out);
+    assert!(out.status.success(), "{all}");
+    assert!(
+        all.contains("every term and family of 10 problem(s) passes"),
+        "{all}"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with('P')).collect();
+    for p in [
+        "P1a", "P1b", "P2a", "P2b", "P3a", "P3b", "P4b", "P5a_1", "P5a_2", "P5b",
+    ] {
+        let mine: Vec<&&str> = rows
+            .iter()
+            .filter(|l| l.split_whitespace().next() == Some(p))
+            .collect();
+        assert!(mine.len() >= 3, "{p}: {all}");
+        assert!(
+            mine.iter()
+                .all(|l| l.ends_with(" ok") || l.contains(" ok at a kink (")),
+            "{p}: {all}"
+        );
+    }
+    // The kink of P2a is reported as one, with the differences on each side.
+    let p2a = rows
+        .iter()
+        .find(|l| l.split_whitespace().take(2).eq(["P2a", "collisions"]))
+        .unwrap();
+    assert!(p2a.contains("ok at a kink ("), "{all}");
+    assert!(
+        all.contains("entries at a kink: central differences straddle it, one-sided ones agree"),
+        "{all}"
+    );
+}
