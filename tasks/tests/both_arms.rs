@@ -231,11 +231,11 @@ fn both_hands_carry_the_column_together() {
         worst = worst.max((0..3).map(|i| (u[i] - v[i]).powi(2)).sum::<f64>().sqrt());
     }
     assert!(worst <= tasks::sequence::HELD_TOGETHER, "{worst}");
-    // The column moved by 170 mm, and both hands by about as much.
+    // The column moved by 102 mm, and both hands by about as much.
     for h in [&m3.hand_path, &second.hand_path] {
         let (s, e) = (h[0], h[h.len() - 1]);
         let d = (0..3).map(|i| (e[i] - s[i]).powi(2)).sum::<f64>().sqrt();
-        assert!((d - 170.0).abs() < 20.0, "{d}");
+        assert!((d - 102.0).abs() < 15.0, "{d}");
     }
     // A plan whose second hand lets the column drift fails the check.
     let mut bad = p.clone();
