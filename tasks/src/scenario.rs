@@ -164,6 +164,17 @@ pub struct Roles {
     pub synchrony: f64,
 }
 
+impl Roles {
+    /// The factor on `arm`'s cost terms: `lead_weight` for the leading hand, else 1.
+    pub fn factor(&self, arm: Arm) -> f64 {
+        if self.lead == Some(arm) {
+            self.lead_weight
+        } else {
+            1.0
+        }
+    }
+}
+
 impl Default for Roles {
     /// Symmetric, without the synchrony term.
     fn default() -> Self {

@@ -39,6 +39,18 @@ fn arr(v: &[f64]) -> [f64; 11] {
     std::array::from_fn(|j| v[j])
 }
 
+/// The postures of a segment at the normalised times `taus`.
+fn along(seg: &tasks::plan::SegmentOut, taus: &[f64]) -> Vec<[f64; 11]> {
+    let q0 = arr(&seg.theta0);
+    sample_postures(
+        &q0,
+        &arr(&seg.thetaf),
+        &seg.thetab.as_deref().map_or(q0, arr),
+        seg.tb,
+        taus,
+    )
+}
+
 /// The smallest gap (mm) between the right arm's and the left arm's spheres over movement `m`
 /// sampled `n` times per segment, both arms moving along their segments.
 fn arms_gap(p: &Plan, m: usize, n: usize) -> f64 {
@@ -48,16 +60,7 @@ fn arms_gap(p: &Plan, m: usize, n: usize) -> f64 {
     let mv = &p.movements[m];
     let second = mv.second.as_ref().unwrap();
     let taus: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
-    let along = |seg: &tasks::plan::SegmentOut| {
-        let q0 = arr(&seg.theta0);
-        sample_postures(
-            &q0,
-            &arr(&seg.thetaf),
-            &seg.thetab.as_deref().map_or(q0, arr),
-            seg.tb,
-            &taus,
-        )
-    };
+    let along = |seg: &tasks::plan::SegmentOut| along(seg, &taus);
     let (first, other) = (along(&mv.segments[0]), along(&second.segments[0]));
     let (a, b) = if mv.arm == "right" {
         (&robot.right, &robot.left)
@@ -209,16 +212,7 @@ fn both_hands_carry_the_column_together() {
         .robot;
     let n = 10 * p.settings.n_t;
     let taus: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
-    let along = |seg: &tasks::plan::SegmentOut| {
-        let q0 = arr(&seg.theta0);
-        sample_postures(
-            &q0,
-            &arr(&seg.thetaf),
-            &seg.thetab.as_deref().map_or(q0, arr),
-            seg.tb,
-            &taus,
-        )
-    };
+    let along = |seg: &tasks::plan::SegmentOut| along(seg, &taus);
     let (qr, ql) = (along(a), along(b));
     let (cr, cl) = (held_r.cylinder.centre, held_l.cylinder.centre);
     let mut worst: f64 = 0.0;

@@ -349,25 +349,29 @@ pub(super) fn movement(
             None => Err(err("to", "missing".into())),
         }
     };
+    let grip = |missing: &str| -> Result<Grip, (String, String)> {
+        let g = m.grip.as_ref().ok_or_else(|| err("grip", missing.into()))?;
+        let x7_sign = match g.x7.as_str() {
+            "up" => 1.0,
+            "down" => -1.0,
+            other => {
+                return Err(err(
+                    "grip.x7",
+                    format!("`{other}` is neither `up` nor `down`"),
+                ))
+            }
+        };
+        if !g.offset.is_finite() {
+            return Err(err("grip.offset", "must be finite".into()));
+        }
+        Ok(Grip {
+            offset: g.offset,
+            x7_sign,
+        })
+    };
     let kind = match m.kind.as_str() {
         "reach_to_grasp" => {
-            let g = m
-                .grip
-                .as_ref()
-                .ok_or_else(|| err("grip", "missing".into()))?;
-            let x7_sign = match g.x7.as_str() {
-                "up" => 1.0,
-                "down" => -1.0,
-                other => {
-                    return Err(err(
-                        "grip.x7",
-                        format!("`{other}` is neither `up` nor `down`"),
-                    ))
-                }
-            };
-            if !g.offset.is_finite() {
-                return Err(err("grip.offset", "must be finite".into()));
-            }
+            let grip = grip("missing")?;
             let name = object()?;
             // The hand must close on it (issue 12, item 10: the message names the movement and
             // the object).
@@ -393,10 +397,7 @@ pub(super) fn movement(
             }
             MovementKind::ReachToGrasp {
                 object: name,
-                grip: Grip {
-                    offset: g.offset,
-                    x7_sign,
-                },
+                grip,
             }
         }
         "transport" => MovementKind::Transport {
@@ -421,33 +422,11 @@ pub(super) fn movement(
             }
         }
         "return_home" => MovementKind::ReturnHome,
-        "hand_over" if arm.is_none() => {
-            let g = m
-                .grip
-                .as_ref()
-                .ok_or_else(|| err("grip", "missing (the receiving hand's grip)".into()))?;
-            let x7_sign = match g.x7.as_str() {
-                "up" => 1.0,
-                "down" => -1.0,
-                other => {
-                    return Err(err(
-                        "grip.x7",
-                        format!("`{other}` is neither `up` nor `down`"),
-                    ))
-                }
-            };
-            if !g.offset.is_finite() {
-                return Err(err("grip.offset", "must be finite".into()));
-            }
-            MovementKind::HandOver {
-                object: object()?,
-                to: to()?,
-                grip: Grip {
-                    offset: g.offset,
-                    x7_sign,
-                },
-            }
-        }
+        "hand_over" if arm.is_none() => MovementKind::HandOver {
+            grip: grip("missing (the receiving hand's grip)")?,
+            object: object()?,
+            to: to()?,
+        },
         other => {
             return Err(err(
                 "kind",

@@ -430,13 +430,7 @@ impl Planner<'_> {
             .hand
             .grip_theta_from_diameter(obj.cylinder().map_or(0.0, |c| c.0))?;
         let hand_g = [theta_g0[7], theta_g0[8], theta_g0[9], theta_g0[10]];
-        let factor = move |arm: Arm| {
-            if roles.lead == Some(arm) {
-                roles.lead_weight
-            } else {
-                1.0
-            }
-        };
+        let factor = move |arm: Arm| roles.factor(arm);
         let scene_now = scene_of(world);
         // Each arm's setting without the other arm (its rows are the joint family `arms`).
         let mut parts = Vec::new();
@@ -584,13 +578,7 @@ impl Planner<'_> {
             });
         }
         let obj = world.objects[oi].object.clone();
-        let factor = move |arm: Arm| {
-            if roles.lead == Some(arm) {
-                roles.lead_weight
-            } else {
-                1.0
-            }
-        };
+        let factor = move |arm: Arm| roles.factor(arm);
         let scene_now = scene_of(world);
         let mut parts = Vec::new();
         let mut holds = Vec::new();
