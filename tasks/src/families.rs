@@ -7,6 +7,7 @@
 //! computed once for all four. Rows are `h <= 0` as in the paper.
 
 use crate::kin::ArmKin;
+use crate::problems::margin_at;
 use autodiff::Scalar;
 use nlp_core::Block;
 use robot_model::frame::{add, dot, scale, sub};
@@ -27,6 +28,9 @@ pub struct TorsoRows {
     pub torso: Torso,
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
+    /// The between-samples margin (mm) per sample and sphere, `[step][k]`
+    /// ([`crate::problems::SampleMargins`]); empty: none.
+    pub between: Vec<Vec<f64>>,
     /// The paper's row (the semi-axes inflated by the radius, smooth, a relaxation: the
     /// inflated ellipse lies inside the offset one) instead of the exact distance.
     pub relaxed: bool,
@@ -40,6 +44,8 @@ pub struct TableRows {
     pub height: f64,
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
+    /// The between-samples margin (mm), `[step][k]`; empty: none.
+    pub between: Vec<Vec<f64>>,
 }
 
 /// Obstacles: rows `(l, k)`, object `l` against sphere `k`, with a clearance (mm).
@@ -53,6 +59,8 @@ pub struct ObstacleRows {
     pub exempt: Vec<Vec<bool>>,
     /// Clearance (mm).
     pub clearance: f64,
+    /// The between-samples margin (mm), `[step][l * n_s + k]`; empty: none.
+    pub between: Vec<Vec<f64>>,
     /// With screening: only these `(object, sphere)` pairs, one row each, in this order;
     /// `None`: every pair, rows `(l, k)`.
     pub pairs: Option<Vec<(usize, usize)>>,
@@ -72,6 +80,8 @@ pub struct OtherArmRows {
     pub other_radii: Vec<f64>,
     /// Extra clearance (mm) between the spheres.
     pub margin: f64,
+    /// The between-samples margin (mm), `[step][k * n_o + j]`; empty: none.
+    pub between: Vec<Vec<f64>>,
     /// With screening: only these `(sphere, other sphere)` pairs, one row each, in this order;
     /// `None`: every pair, rows `(k, k')`.
     pub pairs: Option<Vec<(usize, usize)>>,
@@ -82,12 +92,12 @@ pub struct OtherArmRows {
 trait SphereRows {
     /// Rows per block.
     fn len(&self, spheres: usize) -> usize;
-    /// Row `i` of the block from the sphere centres `p`.
-    fn row<S: Scalar>(&self, p: &[Vec3<S>], i: usize) -> S;
+    /// Row `i` of the block of sample `step` from the sphere centres `p`.
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, i: usize) -> S;
     /// Every row.
-    fn write<S: Scalar>(&self, p: &[Vec3<S>], out: &mut [S]) {
+    fn write<S: Scalar>(&self, p: &[Vec3<S>], step: usize, out: &mut [S]) {
         for (i, o) in out.iter_mut().enumerate() {
-            *o = self.row(p, i);
+            *o = self.row(p, step, i);
         }
     }
 }
@@ -97,8 +107,8 @@ impl SphereRows for TorsoRows {
         spheres
     }
     #[inline]
-    fn row<S: Scalar>(&self, p: &[Vec3<S>], k: usize) -> S {
-        let r = self.kin.radii()[k] + self.margin;
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, k: usize) -> S {
+        let r = self.kin.radii()[k] + self.margin + margin_at(&self.between, step, k);
         if self.relaxed {
             return self.torso.row(&p[k], r);
         }
@@ -116,8 +126,9 @@ impl SphereRows for TableRows {
         spheres
     }
     #[inline]
-    fn row<S: Scalar>(&self, p: &[Vec3<S>], k: usize) -> S {
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, k: usize) -> S {
         let n = robot_model::N_SPHERES;
+        let margin = self.margin + margin_at(&self.between, step, k);
         if let Some(o) = self.kin.carried.as_ref().filter(|o| k >= n && o.count >= 2) {
             // A held cylinder against the table: its lowest point (issue 11), from the outer
             // sphere centres, which lie on its axis `2 half_span` apart; one row (the first
@@ -126,9 +137,9 @@ impl SphereRows for TableRows {
                 return S::cst(-1.0);
             }
             let (a, b) = (p[n][2], p[n + o.count - 1][2]);
-            return held_table_row(a, b, o, self.margin, self.height);
+            return held_table_row(a, b, o, margin, self.height);
         }
-        table_row(&p[k], self.kin.radii()[k] + self.margin, self.height)
+        table_row(&p[k], self.kin.radii()[k] + margin, self.height)
     }
 }
 
@@ -166,7 +177,7 @@ impl SphereRows for ObstacleRows {
             .map_or(self.obstacles.len() * spheres, |p| p.len())
     }
     #[inline]
-    fn row<S: Scalar>(&self, p: &[Vec3<S>], i: usize) -> S {
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, i: usize) -> S {
         let (l, k) = match &self.pairs {
             Some(pairs) => pairs[i],
             None => (i / p.len(), i % p.len()),
@@ -179,7 +190,7 @@ impl SphereRows for ObstacleRows {
                 self.relaxed,
                 &p[k],
                 self.kin.radii()[k],
-                self.clearance,
+                self.clearance + margin_at(&self.between, step, l * p.len() + k),
             )
         }
     }
@@ -192,14 +203,15 @@ impl SphereRows for OtherArmRows {
             .map_or(spheres * self.other.len(), |p| p.len())
     }
     #[inline]
-    fn row<S: Scalar>(&self, p: &[Vec3<S>], i: usize) -> S {
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, i: usize) -> S {
         let (k, j) = match &self.pairs {
             Some(pairs) => pairs[i],
             None => (i / self.other.len(), i % self.other.len()),
         };
         let (c, o) = (&p[k], &self.other[j]);
         let d = [c[0] - o[0], c[1] - o[1], c[2] - o[2]];
-        -(dot(d, d)).sqrt() + (self.kin.radii()[k] + self.other_radii[j] + self.margin)
+        let between = margin_at(&self.between, step, k * self.other.len() + j);
+        -(dot(d, d)).sqrt() + (self.kin.radii()[k] + self.other_radii[j] + self.margin + between)
     }
 }
 
@@ -223,25 +235,25 @@ pub struct CollisionRows {
 impl CollisionRows {
     /// The row `i` of the block (all members' rows, in order).
     #[inline]
-    fn row<S: Scalar>(&self, p: &[Vec3<S>], mut i: usize) -> S {
+    fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, mut i: usize) -> S {
         let ns = p.len();
         if i < ns {
-            return self.torso.row(p, i);
+            return self.torso.row(p, step, i);
         }
         i -= ns;
         if i < ns {
-            return self.table.row(p, i);
+            return self.table.row(p, step, i);
         }
         i -= ns;
         if let Some(o) = &self.obstacles {
             let n = o.len(ns);
             if i < n {
-                return o.row(p, i);
+                return o.row(p, step, i);
             }
             i -= n;
         }
         match &self.other {
-            Some(o) => o.row(p, i),
+            Some(o) => o.row(p, step, i),
             None => S::zero(),
         }
     }
@@ -255,25 +267,25 @@ impl CollisionRows {
 impl Block for CollisionRows {
     fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
         let p = self.spheres(index, x);
-        let ns = p.len();
+        let (ns, i) = (p.len(), step(index));
         let (torso, rest) = out.split_at_mut(ns);
-        self.torso.write(&p, torso);
+        self.torso.write(&p, i, torso);
         let (table, mut rest) = rest.split_at_mut(ns);
-        self.table.write(&p, table);
+        self.table.write(&p, i, table);
         if let Some(o) = &self.obstacles {
             let (rows, more) = rest.split_at_mut(o.len(ns));
-            o.write(&p, rows);
+            o.write(&p, i, rows);
             rest = more;
         }
         if let Some(o) = &self.other {
-            o.write(&p, rest);
+            o.write(&p, i, rest);
         }
     }
 
     fn eval_rows<S: Scalar>(&self, index: &[usize], x: &[S], wanted: &[usize], out: &mut [S]) {
         let p = self.spheres(index, x);
         for &i in wanted {
-            out[i] = self.row(&p, i);
+            out[i] = self.row(&p, step(index), i);
         }
     }
 }

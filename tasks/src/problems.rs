@@ -36,12 +36,12 @@ pub struct PlannerSettings {
     pub target_clearance: Vec<(f64, f64)>,
     /// Solutions keep this far inside the arm's joint limits (rad; HUMP keeps 1 degree).
     pub limit_margin: f64,
-    /// Extra clearance (mm) of the torso, table and other-arm rows of a bounce problem: its
-    /// rows hold only at the samples, and between two samples a sphere can dip a little
-    /// (aros-facts.md: 0.03 mm into the table at N_T = 20). 0.5 mm covers that at N_T = 20 on
-    /// the toy-vehicle task, as `bimanual check` verifies at ten times the resolution: the
-    /// better P4b optimum that the multi-start SQP finds (issue 10) dips 0.38 mm into the
-    /// table between samples with the former 0.1 mm. A choice of this project.
+    /// A user margin (mm) added on top to the torso, table, other-arm and target rows of a
+    /// bounce problem (default 0). Those rows hold at the samples only; what keeps them
+    /// between samples is the margins derived from the motion ([`sample_margins`], issue 11,
+    /// section 3), which replaced this setting's former 0.5 mm (it covered the toy-vehicle
+    /// task at N_T = 20, not a small scene at N_T = 7 or 10, which dipped 1 to 1.8 mm into the
+    /// table between samples).
     pub sample_margin: f64,
     /// Screening of the bounce problems (issue 6): solve with only the obstacle and other-arm
     /// pairs that come within [`SCREEN_DISTANCE`] of contact along the direct movement, check
@@ -117,7 +117,7 @@ impl Default for PlannerSettings {
             obstacle_clearance: 5.0,
             target_clearance: vec![(0.8, 50.0)],
             limit_margin: 1f64.to_radians(),
-            sample_margin: 0.5,
+            sample_margin: 0.0,
             screening: false,
             working_set: false,
             bounce_starts: 8,
@@ -146,8 +146,9 @@ pub const BOUNCE_STARTS_MAX: usize = 1000;
 /// Largest margin inside the joint limits (rad): 0.2 rad (11.5 degrees) of ranges that are 140
 /// to 330 degrees wide (`robot-model/data/aros.toml`). A choice of this project.
 pub const LIMIT_MARGIN_MAX: f64 = 0.2;
-/// Largest sample margin (mm), far beyond the 0.03 mm dip between samples it covers (see
-/// [`PlannerSettings::sample_margin`]). A choice of this project.
+/// Largest user sample margin (mm), far beyond the dips between samples that the derived
+/// margins cover (a few mm at coarse N_T; [`PlannerSettings::sample_margin`]). A choice of
+/// this project.
 pub const SAMPLE_MARGIN_MAX: f64 = 100.0;
 /// Largest obstacle and target clearance (mm): about the arm's reach (Lu + Ll + Lh = 1044 mm,
 /// `robot-model/data/aros.toml`); a larger clearance keeps every obstacle out of reach. A
@@ -511,6 +512,7 @@ fn add_collisions(
     x: Sel,
     margin: f64,
     pairs: Option<&PairSet>,
+    between: &SampleMargins,
 ) -> Result<(), PlanError> {
     let spheres = sphere_set(kin);
     let sp = names(&spheres);
@@ -552,6 +554,7 @@ fn add_collisions(
                 .collect(),
             exempt,
             clearance: settings.obstacle_clearance,
+            between: between.obstacles.clone(),
             pairs: obstacle_pairs,
             relaxed: setting.relaxed,
         };
@@ -581,6 +584,7 @@ fn add_collisions(
                 other: setting.other.spheres.clone(),
                 other_radii: setting.other.radii.clone(),
                 margin,
+                between: between.other.clone(),
                 pairs: other_pairs,
             };
             (block, rows)
@@ -593,12 +597,14 @@ fn add_collisions(
             kin: kin.clone(),
             torso: robot.torso.clone(),
             margin,
+            between: between.torso.clone(),
             relaxed: setting.relaxed,
         },
         table: TableRows {
             kin: kin.clone(),
             height: robot.table_height,
             margin,
+            between: between.table.clone(),
         },
         obstacles: obstacles.map(|(b, _)| b),
         other: other.map(|(b, _)| b),
@@ -732,6 +738,7 @@ pub fn add_final_arm(
         theta.all(),
         0.0,
         None,
+        &SampleMargins::default(),
     )?;
     Ok((theta, kin))
 }
@@ -750,7 +757,7 @@ pub fn bounce_posture(
     settings: &PlannerSettings,
 ) -> Result<Model, PlanError> {
     bounce_posture_with(
-        name, robot, setting, thetaf, free_hand, target, settings, None,
+        name, robot, setting, thetaf, free_hand, target, settings, None, None,
     )
 }
 
@@ -838,7 +845,9 @@ pub fn screen_pairs(
 
 /// [`bounce_posture`] with, for a screened problem, only the obstacle and other-arm `pairs`
 /// (each at every sample; their rows are labelled `obstacles[i=3,pair=blue_column/wrist]` and
-/// `other_arm[i=3,pair=wrist/4]`). `None`: every pair.
+/// `other_arm[i=3,pair=wrist/4]`; `None`: every pair), and with the between-samples `margins`
+/// added to the rows ([`sample_margins`]; `None`: the rows hold at the samples only, with the
+/// user's `sample_margin`).
 #[allow(clippy::too_many_arguments)]
 pub fn bounce_posture_with(
     name: &str,
@@ -849,11 +858,12 @@ pub fn bounce_posture_with(
     target: Option<&TargetClearance>,
     settings: &PlannerSettings,
     pairs: Option<&PairSet>,
+    margins: Option<&SampleMargins>,
 ) -> Result<Model, PlanError> {
     settings.validate()?;
     let mut m = Model::new(name);
-    add_bounce_arm(
-        &mut m, name, robot, setting, thetaf, free_hand, target, settings, pairs,
+    add_bounce_arm_with(
+        &mut m, name, robot, setting, thetaf, free_hand, target, settings, pairs, margins,
     )?;
     Ok(m)
 }
@@ -861,7 +871,7 @@ pub fn bounce_posture_with(
 /// Declares one arm's part of a bounce posture problem in `m` (as [`add_final_arm`] does for
 /// Pa): its bounce variables `theta_b`, cost terms, joint limits along the trajectory,
 /// collision rows at every sample and the target rows. Returns the variables and the arm's
-/// kinematics.
+/// kinematics. Without margins between samples: [`add_bounce_arm_with`] adds them.
 #[allow(clippy::too_many_arguments)]
 pub fn add_bounce_arm(
     m: &mut Model,
@@ -874,6 +884,28 @@ pub fn add_bounce_arm(
     settings: &PlannerSettings,
     pairs: Option<&PairSet>,
 ) -> Result<(Vars, Arc<ArmKin>), PlanError> {
+    add_bounce_arm_with(
+        m, name, robot, setting, thetaf, free_hand, target, settings, pairs, None,
+    )
+}
+
+/// [`add_bounce_arm`] with the between-samples `margins` added to the rows
+/// ([`sample_margins`]; `None`: none).
+#[allow(clippy::too_many_arguments)]
+pub fn add_bounce_arm_with(
+    m: &mut Model,
+    name: &str,
+    robot: &Robot,
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    target: Option<&TargetClearance>,
+    settings: &PlannerSettings,
+    pairs: Option<&PairSet>,
+    margins: Option<&SampleMargins>,
+) -> Result<(Vars, Arc<ArmKin>), PlanError> {
+    let none = SampleMargins::default();
+    let between = margins.unwrap_or(&none);
     let n_t = settings.n_t;
     let taus = samples(n_t);
     let kin = Arc::new(bounce_kin(setting, thetaf, free_hand, settings));
@@ -933,6 +965,7 @@ pub fn add_bounce_arm(
         theta.all(),
         settings.sample_margin,
         pairs,
+        between,
     )?;
     add_lift_off(m, robot, &kin, setting, theta.all())?;
     if let Some(tc) = target {
@@ -949,9 +982,14 @@ pub fn add_bounce_arm(
             .collect();
         let clearance: Vec<Vec<f64>> = taus
             .iter()
-            .map(|&t| {
+            .enumerate()
+            .map(|(i, &t)| {
                 (0..radii.len())
-                    .map(|k| tc.schedule.clearance(t, k, contact[k]) + settings.sample_margin)
+                    .map(|k| {
+                        tc.schedule.clearance(t, k, contact[k])
+                            + settings.sample_margin
+                            + margin_at(&between.target, i, k)
+                    })
                     .collect()
             })
             .collect();
@@ -1028,4 +1066,593 @@ fn add_lift_off(
     .upper(0.0)
     .add()?;
     Ok(())
+}
+
+/// Sub-steps per planning interval of the fine grid on which [`sample_margins`] follows the
+/// spheres: 20, so that the grid holds every sample of `bimanual check` (10 per interval), and
+/// the sub-steps are short enough that the bound between two grid points
+/// ([`between_margin`]) is a fraction of a millimetre at N_T = 7. It costs `20 n_t` forward
+/// kinematics and distance evaluations per computation, a few solver iterations' worth. A
+/// choice of this project.
+pub const MARGIN_SUBSTEPS: usize = 20;
+
+/// Factor on the bows of [`sphere_motion`]: a second difference is `P''` at a point within
+/// two grid steps, so the largest `|P''|` on a step may exceed those near it by the change of
+/// `P''` over a step (added) and by terms of order `delta^2 P''''` (a few parts in a million at
+/// N_T = 7, measured by `tasks/tests/between_samples.rs` against a sampling 20 times finer);
+/// 1 % covers those. A choice of this project.
+pub const BOW_SAFETY: f64 = 1.01;
+
+/// Largest number of solves of a bounce problem in the between-samples fixed point
+/// (`Planner::solve_bounce`): the first with the margins that the direct movement needs, then
+/// one per round while the answer dips below a row's clearance between samples. A choice of
+/// this project (the toy-vehicle plan settles in at most 3 at N_T = 20: README, "Between
+/// samples").
+pub const MARGIN_ROUNDS: usize = 6;
+
+/// The least improvement of the least slack between samples (mm) for which the fixed point
+/// solves again: a round that does not gain this much means that the dip is not one that the
+/// margins move (next to a given posture). A choice of this project.
+pub const MARGIN_PROGRESS: f64 = 1e-3;
+
+/// Headroom of a raised margin: an interval that dips `d` mm below its row's clearance at a
+/// sample gets `MARGIN_HEADROOM.0 * d + MARGIN_HEADROOM.1` mm at its samples, so that the next
+/// answer, whose dip moves a little with it, is covered without a round for every micrometre.
+/// A choice of this project.
+pub const MARGIN_HEADROOM: (f64, f64) = (1.5, 0.01);
+
+/// Margins (mm) added to the rows of a bounce problem, which hold at the samples only, so that
+/// they keep their clearance between the samples too (issue 11, section 3; the derivation is
+/// in `docs/geometry.md`, "Between samples"). Each table is indexed by the sample
+/// `i = 0..=n_t` and by the row within the sample: sphere `k` for the torso, the table and the
+/// target rows, `l * n_s + k` for obstacle `l`, `k * n_o + j` for the other arm's sphere `j`.
+/// A missing entry is no margin; the fixed samples (0 and `n_t`, whose postures are given)
+/// never get one.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SampleMargins {
+    /// Torso rows.
+    pub torso: Vec<Vec<f64>>,
+    /// Table rows.
+    pub table: Vec<Vec<f64>>,
+    /// Obstacle rows.
+    pub obstacles: Vec<Vec<f64>>,
+    /// Other-arm rows.
+    pub other: Vec<Vec<f64>>,
+    /// Target rows (the object being grasped or released).
+    pub target: Vec<Vec<f64>>,
+}
+
+/// The margin at row `r` of sample `i` of a table of [`SampleMargins`], 0 where it has none.
+#[inline]
+pub fn margin_at(m: &[Vec<f64>], i: usize, r: usize) -> f64 {
+    m.get(i).and_then(|v| v.get(r)).copied().unwrap_or(0.0)
+}
+
+impl SampleMargins {
+    fn tables(&self) -> [&Vec<Vec<f64>>; 5] {
+        [
+            &self.torso,
+            &self.table,
+            &self.obstacles,
+            &self.other,
+            &self.target,
+        ]
+    }
+
+    /// Raises every margin to at least `need`'s; says whether any grew.
+    pub fn raise(&mut self, need: &SampleMargins) -> bool {
+        let mut grew = false;
+        let mine = [
+            &mut self.torso,
+            &mut self.table,
+            &mut self.obstacles,
+            &mut self.other,
+            &mut self.target,
+        ];
+        for (have, need) in mine.into_iter().zip(need.tables()) {
+            have.resize(have.len().max(need.len()), Vec::new());
+            for (h, n) in have.iter_mut().zip(need) {
+                h.resize(h.len().max(n.len()), 0.0);
+                for (a, &b) in h.iter_mut().zip(n) {
+                    if b > *a {
+                        *a = b;
+                        grew = true;
+                    }
+                }
+            }
+        }
+        grew
+    }
+
+    /// The largest margin of each family `[torso, table, obstacles, other arm, target]` (mm).
+    pub fn largest(&self) -> [f64; 5] {
+        self.tables()
+            .map(|t| t.iter().flatten().copied().fold(0.0, f64::max))
+    }
+}
+
+/// The margin (mm) that keeps a sphere centre at least `reach` from a convex set between two
+/// instants: the centre moves along a path whose chord between them is `chord` long and from
+/// which it deviates by at most `bow`, and the set is the Minkowski sum of a convex set and a
+/// ball of radius `round` (`f64::INFINITY`: a half-space, for which `chord` is the component
+/// along the normal and does not count). With the distance at both instants at least `reach +
+/// margin`, it is at least `reach` at every instant between them (`docs/geometry.md`, "Between
+/// samples"): `margin = sqrt((reach + bow + round)^2 + chord^2 / 4) - round - reach`, written
+/// without the cancellation.
+pub fn between_margin(reach: f64, chord: f64, bow: f64, round: f64) -> f64 {
+    if round.is_infinite() {
+        return bow;
+    }
+    let q = chord * chord / 4.0;
+    let a = (reach + bow + round).max(0.0);
+    bow + q / ((a * a + q).sqrt() + a)
+}
+
+/// The least distance from the convex set that [`between_margin`] guarantees between two
+/// instants whose distances are at least `ends` (its inverse in `reach`). Where the chord can
+/// reach the set (`ends + round < chord / 2`), the distance being 1-Lipschitz gives
+/// `ends - chord / 2 - bow` (negative there).
+pub fn between_bound(ends: f64, chord: f64, bow: f64, round: f64) -> f64 {
+    if round.is_infinite() {
+        return ends - bow;
+    }
+    let a = ends + round;
+    let q = chord * chord / 4.0;
+    if a < 0.0 || a * a < q {
+        return ends - chord / 2.0 - bow;
+    }
+    (a * a - q).sqrt() - round - bow
+}
+
+/// The radius of the largest ball that rolls freely inside a solid (Blaschke's theorem: the
+/// smallest radius of curvature of its boundary): `c^2 / a` for an ellipsoid of smallest
+/// semi-axis `c` and largest `a`; 0 for a cylinder and a box (their rims, edges and corners).
+pub fn rolling_radius(kind: &robot_model::SolidKind) -> f64 {
+    match kind {
+        robot_model::SolidKind::Ellipsoid { semi_axes } => {
+            let lo = semi_axes.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = semi_axes.iter().copied().fold(0.0, f64::max);
+            lo * lo / hi
+        }
+        _ => 0.0,
+    }
+}
+
+/// The path of every sphere centre of a bounce problem's movement with bounce variables `x`
+/// on the fine grid `tau = j / (n_t MARGIN_SUBSTEPS)`, `j = 0..=n_t MARGIN_SUBSTEPS`, and per
+/// step of the grid (`[j][k]`, `j` the step from grid point `j` to `j + 1`) the chord and the
+/// bound `(delta^2 / 8) max |P''|` of the path's deviation from it (`P''` by second
+/// differences on the grid: the largest at the step's two ends and their neighbours, plus the
+/// largest change between two of them): in 3D,
+/// in the xy-plane (the torso's distance) and along z, only where the path bends upwards (the
+/// table: only `z'' > 0` takes it below its chord).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SphereMotion {
+    /// Sub-steps per planning interval.
+    pub substeps: usize,
+    /// Centres `[j][k]` on the grid (mm).
+    pub centres: Vec<Vec<[f64; 3]>>,
+    /// Chord (mm), 3D.
+    pub chord: Vec<Vec<f64>>,
+    /// Deviation bound (mm), 3D.
+    pub bow: Vec<Vec<f64>>,
+    /// Chord in the xy-plane.
+    pub chord_xy: Vec<Vec<f64>>,
+    /// Deviation bound in the xy-plane.
+    pub bow_xy: Vec<Vec<f64>>,
+    /// Deviation below the chord along z.
+    pub bow_z: Vec<Vec<f64>>,
+}
+
+/// See [`SphereMotion`], with `substeps` grid steps per planning interval.
+pub fn sphere_motion(kin: &ArmKin, x: &[f64], n_t: usize, tb: f64, substeps: usize) -> SphereMotion {
+    let (theta0, thetaf, free_hand) = match &kin.layout {
+        Layout::Bounce {
+            theta0,
+            thetaf,
+            free_hand,
+            ..
+        } => (*theta0, *thetaf, *free_hand),
+        // A final posture problem has no movement: one point.
+        Layout::Final { .. } => {
+            let q = kin.posture(0, x);
+            (q, q, false)
+        }
+    };
+    let nf = n_t * substeps;
+    let thetab: [f64; N_JOINTS] = match &kin.layout {
+        Layout::Bounce { .. } => std::array::from_fn(|j| {
+            if j < 7 {
+                x[j]
+            } else if free_hand {
+                x[if j == 7 { 7 } else { 8 }]
+            } else {
+                theta0[j]
+            }
+        }),
+        Layout::Final { .. } => theta0,
+    };
+    let taus: Vec<f64> = (0..=nf).map(|j| j as f64 / nf as f64).collect();
+    let p: Vec<Vec<[f64; 3]>> =
+        crate::trajectory::sample_postures(&theta0, &thetaf, &thetab, tb, &taus)
+            .iter()
+            .map(|q| kin.spheres(q))
+            .collect();
+    let ns = p[0].len();
+    // Second difference at grid point j (1..nf-1) over the components `c`, the signed z one.
+    let d2 = |j: usize, k: usize, c: usize| p[j + 1][k][c] - 2.0 * p[j][k][c] + p[j - 1][k][c];
+    let norm = |j: usize, k: usize, c: &[usize]| -> f64 {
+        c.iter().map(|&a| d2(j, k, a).powi(2)).sum::<f64>().sqrt()
+    };
+    let near = |j: usize| (j.max(2) - 1).max(1)..=(j + 2).min(nf.max(2) - 1);
+    let (xyz, xy) = (&[0, 1, 2][..], &[0, 1][..]);
+    let per_step = |f: &dyn Fn(usize, usize) -> f64| -> Vec<Vec<f64>> {
+        (0..nf).map(|j| (0..ns).map(|k| f(j, k)).collect()).collect()
+    };
+    let chord = |j: usize, k: usize, c: &[usize]| -> f64 {
+        c.iter()
+            .map(|&m| (p[j + 1][k][m] - p[j][k][m]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    // The largest second difference near the step, plus the largest change between two
+    // neighbouring ones: P'' may change that much within the step (at the grid's ends its
+    // largest value is beyond the last second difference: sin^2 bends most at tau = 0).
+    let bow = |j: usize, k: usize, f: &dyn Fn(usize, usize) -> f64| -> f64 {
+        if nf < 2 {
+            return 0.0;
+        }
+        let v: Vec<f64> = near(j).map(|i| f(i, k)).collect();
+        let top = v.iter().copied().fold(0.0, f64::max);
+        let change = v.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        BOW_SAFETY * (top + change) / 8.0
+    };
+    SphereMotion {
+        substeps,
+        chord: per_step(&|j, k| chord(j, k, xyz)),
+        bow: per_step(&|j, k| bow(j, k, &|i, k| norm(i, k, xyz))),
+        chord_xy: per_step(&|j, k| chord(j, k, xy)),
+        bow_xy: per_step(&|j, k| bow(j, k, &|i, k| norm(i, k, xy))),
+        bow_z: per_step(&|j, k| bow(j, k, &|i, k| d2(i, k, 2).max(0.0))),
+        centres: p,
+    }
+}
+
+/// How far a scalar path `d` on a grid of `s` steps per interval bends below its chord on each
+/// step: `BOW_SAFETY (top + change) / 8` from its second differences where they are positive
+/// (as [`sphere_motion`]'s bows).
+fn half_space_bows(d: &[f64], _s: usize) -> Vec<f64> {
+    let nf = d.len() - 1;
+    if nf < 2 {
+        return vec![0.0; nf];
+    }
+    let d2 = |j: usize| (d[j + 1] - 2.0 * d[j] + d[j - 1]).max(0.0);
+    (0..nf)
+        .map(|j| {
+            let v: Vec<f64> = ((j.max(2) - 1).max(1)..=(j + 2).min(nf - 1)).map(d2).collect();
+            let top = v.iter().copied().fold(0.0, f64::max);
+            let change = v.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+            BOW_SAFETY * (top + change) / 8.0
+        })
+        .collect()
+}
+
+/// Rounding allowed in [`BetweenSamples::holds`] (mm): distances of about 1000 mm computed two
+/// ways agree to about 1e-12 mm; `bimanual check` allows 1e-6 mm.
+pub const SLACK_ROUNDING: f64 = 1e-9;
+
+/// What [`sample_margins`] finds at a movement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BetweenSamples {
+    /// The margins its rows need: for every interval that dips below a row's clearance
+    /// between its samples, the dip below the lower of its samples that carry rows, with
+    /// [`MARGIN_HEADROOM`], at those samples; 0 elsewhere.
+    pub need: SampleMargins,
+    /// The least slack of any row between samples (mm): the distance that the bound of
+    /// [`between_bound`] guarantees between grid points less the row's clearance, the least
+    /// over every interval; `>= 0`: every row keeps its clearance at every instant.
+    pub slack: f64,
+    /// Where the least slack is: the family, the interval `i` (from sample `i` to `i + 1`) and
+    /// the row within the sample.
+    pub worst: (&'static str, usize, usize),
+}
+
+impl BetweenSamples {
+    /// Whether every row keeps its clearance between samples.
+    pub fn holds(&self) -> bool {
+        // Rounding: a finger on the surface at the contact is exactly at its clearance.
+        self.slack >= -SLACK_ROUNDING
+    }
+}
+
+/// One row's path between samples: its distance on the grid, the clearance it must keep there,
+/// the clearance its row asks at each sample.
+struct RowPath<'a> {
+    /// Distance of the centre from the set at each grid point (mm).
+    d: &'a [f64],
+    /// The least distance to keep on grid step `j` (mm).
+    reach: &'a dyn Fn(usize) -> f64,
+    /// The least distance to keep at grid point `j` (mm).
+    at: &'a dyn Fn(usize) -> f64,
+    /// The distance the row asks at sample `i` without its margins (mm).
+    row: &'a dyn Fn(usize) -> f64,
+    /// Chord, bow and rolling radius of grid step `j`.
+    step: &'a dyn Fn(usize) -> (f64, f64, f64),
+    /// The interval judged at the grid points only besides the fixed ones (the contact's: its
+    /// end is tight by construction, so no bound from the two ends can hold there).
+    pointwise: Option<usize>,
+}
+
+/// Slack per interval and the margin the row needs at each sample (see [`BetweenSamples`]).
+fn row_between(n_t: usize, s: usize, path: &RowPath, need: &mut [f64]) -> (f64, usize) {
+    let mut worst = (f64::INFINITY, 0);
+    for i in 0..n_t {
+        let slack = (i * s..(i + 1) * s)
+            .map(|j| {
+                let reach = (path.reach)(j);
+                // The intervals that end at a given posture (the start, the final posture, the
+                // contact) start or end at rest and may touch there (a placed object on its
+                // support, a grasp's fingers): their ends are not the planner's to move.
+                if path.pointwise == Some(i) || i == 0 || i + 1 == n_t {
+                    // The given posture itself is not judged: it is what it is.
+                    let at = |m: usize| {
+                        if m == 0 || m == n_t * s {
+                            f64::INFINITY
+                        } else {
+                            path.d[m] - (path.at)(m)
+                        }
+                    };
+                    return at(j).min(at(j + 1));
+                }
+                let (chord, bow, round) = (path.step)(j);
+                between_bound(path.d[j].min(path.d[j + 1]), chord, bow, round) - reach
+            })
+            .fold(f64::INFINITY, f64::min);
+        if slack < worst.0 {
+            worst = (slack, i);
+        }
+        if slack >= 0.0 {
+            continue;
+        }
+        // The row's slack at the interval's samples that carry rows; the dip below the lower.
+        let ends: Vec<usize> = [i, i + 1]
+            .into_iter()
+            .filter(|&e| e != 0 && e != n_t)
+            .collect();
+        let low = ends
+            .iter()
+            .map(|&e| path.d[e * s] - (path.row)(e))
+            .fold(f64::INFINITY, f64::min);
+        let dip = low - slack;
+        for e in ends {
+            need[e] = need[e].max(MARGIN_HEADROOM.0 * dip + MARGIN_HEADROOM.1);
+        }
+    }
+    worst
+}
+
+/// The margins a bounce problem's rows need at the movement with bounce variables `x` (`None`:
+/// the problem's start, the direct movement), and whether its spheres keep their rows'
+/// clearance between the samples (`docs/geometry.md`, "Between samples"): the torso, table,
+/// obstacle and other-arm rows their clearance (0, 0, `obstacle_clearance`, 0; the user's
+/// `sample_margin` is on top), the target rows what `bimanual check` allows (no sphere into
+/// the object beyond `max(0, -eps_k(tau))`). Exact distances on a grid of
+/// [`MARGIN_SUBSTEPS`] sub-steps per interval, and between grid points the bound of
+/// [`between_bound`]; the interval of a grasp's or release's contact on the grid points only.
+pub fn sample_margins(
+    robot: &Robot,
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    target: Option<&TargetClearance>,
+    settings: &PlannerSettings,
+    x: Option<&[f64]>,
+) -> BetweenSamples {
+    let (n_t, s) = (settings.n_t, MARGIN_SUBSTEPS);
+    let kin = bounce_kin(setting, thetaf, free_hand, settings);
+    let start;
+    let x = match x {
+        Some(x) => x,
+        None => {
+            let (lo, hi) = kin.var_bounds(settings.limit_margin);
+            start = kin.start_within(&setting.theta0, &lo, &hi);
+            &start
+        }
+    };
+    let mo = sphere_motion(&kin, x, n_t, settings.timing.tb, s);
+    let radii = kin.radii();
+    let ns = radii.len();
+    let p = &mo.centres;
+    let mut worst = (f64::INFINITY, ("-", 0, 0));
+    let mut see = |family: &'static str, r: usize, w: (f64, usize)| {
+        if w.0 < worst.0 {
+            worst = (w.0, (family, w.1, r));
+        }
+    };
+    let table_of = |rows: usize| vec![vec![0.0; rows]; n_t + 1];
+    let mut need = SampleMargins::default();
+    let mut col = vec![0.0; n_t + 1];
+    let put = |t: &mut Vec<Vec<f64>>, r: usize, col: &mut Vec<f64>| {
+        for (i, v) in col.iter_mut().enumerate() {
+            t[i][r] = *v;
+            *v = 0.0;
+        }
+    };
+    let d_of = |f: &dyn Fn(&[f64; 3]) -> f64, k: usize| -> Vec<f64> {
+        p.iter().map(|c| f(&c[k])).collect()
+    };
+    // Torso: the distance in the xy-plane to its ellipse, a convex set rounded by the ellipse's
+    // smallest radius of curvature.
+    let t = &robot.torso;
+    let (a, b) = (
+        t.semi_axes[0].max(t.semi_axes[1]),
+        t.semi_axes[0].min(t.semi_axes[1]),
+    );
+    let torso_round = b * b / a;
+    let n15 = robot_model::N_SPHERES;
+    need.torso = table_of(ns);
+    need.table = table_of(ns);
+    for k in 0..ns {
+        let r = radii[k];
+        let d = d_of(&|c| crate::check::torso_clearance(t, *c, 0.0), k);
+        let w = row_between(
+            n_t,
+            s,
+            &RowPath {
+                d: &d,
+                reach: &|_| r,
+                at: &|_| r,
+                row: &|_| r,
+                step: &|j| (mo.chord_xy[j][k], mo.bow_xy[j][k], torso_round),
+                pointwise: None,
+            },
+            &mut col,
+        );
+        see("torso", k, w);
+        put(&mut need.torso, k, &mut col);
+        // The table: a half-space; the bound is how far the distance itself bends below its
+        // chord (the sphere's z, or a held cylinder's lowest point: `held_table_row`, whose
+        // other spheres' rows are constants).
+        let held = kin.carried.as_ref().filter(|o| k >= n15 && o.count >= 2);
+        if held.is_some() && k > n15 {
+            continue;
+        }
+        let (d, reach): (Vec<f64>, f64) = match held {
+            Some(o) => (
+                // The exact lowest point (the row's smoothing only adds to it).
+                p.iter()
+                    .map(|c| {
+                        let (za, zb) = (c[n15][2], c[n15 + o.count - 1][2]);
+                        let az = ((zb - za) * (0.5 / o.half_span)).clamp(-1.0, 1.0);
+                        let low = 0.5 * (za + zb)
+                            - az.abs() * o.half_height
+                            - (1.0 - az * az).sqrt() * o.cylinder_radius;
+                        low - robot.table_height
+                    })
+                    .collect(),
+                0.0,
+            ),
+            None => (d_of(&|c| c[2] - robot.table_height, k), r),
+        };
+        let bows = half_space_bows(&d, s);
+        let w = row_between(
+            n_t,
+            s,
+            &RowPath {
+                d: &d,
+                reach: &|_| reach,
+                at: &|_| reach,
+                row: &|_| reach,
+                step: &|j| (0.0, bows[j], f64::INFINITY),
+                pointwise: None,
+            },
+            &mut col,
+        );
+        see("table", k, w);
+        put(&mut need.table, k, &mut col);
+    }
+    if !setting.obstacles.is_empty() {
+        need.obstacles = table_of(setting.obstacles.len() * ns);
+    }
+    for (l, o) in setting.obstacles.iter().enumerate() {
+        let solid = o.shape.prepared();
+        let round = rolling_radius(&o.shape.kind);
+        for k in 0..ns {
+            if o.exempt_carried && k >= n15 {
+                continue;
+            }
+            let reach = radii[k] + settings.obstacle_clearance;
+            let d = d_of(&|c| solid.signed_distance(*c), k);
+            let w = row_between(
+                n_t,
+                s,
+                &RowPath {
+                    d: &d,
+                    reach: &|_| reach,
+                    at: &|_| reach,
+                    row: &|_| reach,
+                    step: &|j| (mo.chord[j][k], mo.bow[j][k], round),
+                    pointwise: None,
+                },
+                &mut col,
+            );
+            see("obstacles", l * ns + k, w);
+            put(&mut need.obstacles, l * ns + k, &mut col);
+        }
+    }
+    let no = setting.other.spheres.len();
+    if no > 0 {
+        need.other = table_of(ns * no);
+    }
+    for k in 0..ns {
+        for (j, (o, ro)) in setting
+            .other
+            .spheres
+            .iter()
+            .zip(&setting.other.radii)
+            .enumerate()
+        {
+            // Centre to centre: the other sphere is a ball around a point.
+            let reach = radii[k] + ro;
+            let d = d_of(
+                &|c| ((c[0] - o[0]).powi(2) + (c[1] - o[1]).powi(2) + (c[2] - o[2]).powi(2)).sqrt(),
+                k,
+            );
+            let w = row_between(
+                n_t,
+                s,
+                &RowPath {
+                    d: &d,
+                    reach: &|_| reach,
+                    at: &|_| reach,
+                    row: &|_| reach,
+                    step: &|i| (mo.chord[i][k], mo.bow[i][k], 0.0),
+                    pointwise: None,
+                },
+                &mut col,
+            );
+            see("other_arm", k * no + j, w);
+            put(&mut need.other, k * no + j, &mut col);
+        }
+    }
+    if let Some(tc) = target {
+        need.target = table_of(ns);
+        let contact_step = if tc.schedule.release { 0 } else { n_t };
+        let solid = tc.shape.prepared();
+        let round = rolling_radius(&tc.shape.kind);
+        let contact: Vec<f64> = p[contact_step * s]
+            .iter()
+            .zip(&radii)
+            .map(|(c, r)| solid.exact_clearance(*c, *r))
+            .collect();
+        let nf = (n_t * s) as f64;
+        for k in 0..ns {
+            let r = radii[k];
+            let eps = |j: usize| tc.schedule.clearance(j as f64 / nf, k, contact[k]);
+            // What check allows on grid step j: the larger of its ends' (the schedule is
+            // monotone between its pieces' ends).
+            let reach = |j: usize| r + eps(j).min(0.0).max(eps(j + 1).min(0.0));
+            let d = d_of(&|c| solid.signed_distance(*c), k);
+            let w = row_between(
+                n_t,
+                s,
+                &RowPath {
+                    d: &d,
+                    reach: &reach,
+                    at: &|j| r + eps(j).min(0.0),
+                    row: &|i| r + eps(i * s),
+                    step: &|j| (mo.chord[j][k], mo.bow[j][k], round),
+                    pointwise: Some(if tc.schedule.release { 0 } else { n_t - 1 }),
+                },
+                &mut col,
+            );
+            see("target_clearance", k, w);
+            put(&mut need.target, k, &mut col);
+        }
+    }
+    BetweenSamples {
+        need,
+        slack: worst.0,
+        worst: worst.1,
+    }
 }

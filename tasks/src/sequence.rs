@@ -8,8 +8,9 @@ use crate::plan::{
     SCHEMA,
 };
 use crate::problems::{
-    bounce_posture, bounce_posture_with, final_posture, screen_pairs, ArmSetting, Obstacle,
-    OtherArm, PoseTarget, TargetClearance, SCREEN_DISTANCE,
+    bounce_posture_with, final_posture, sample_margins, screen_pairs, ArmSetting, Obstacle,
+    OtherArm, PoseTarget, SampleMargins, TargetClearance, MARGIN_PROGRESS, MARGIN_ROUNDS,
+    SCREEN_DISTANCE,
 };
 use crate::scenario::{Grip, MovementKind, MovementSpec, Scenario, SceneObject};
 use crate::trajectory::sample_postures;
@@ -129,8 +130,8 @@ struct Planner<'a> {
     first_unsolved: Option<String>,
     /// The rows of the movement being planned, for the record of a run that stops in it.
     current: Vec<ProblemOut>,
-    /// Inside a screened bounce problem: the solves of its parts are not reported as done
-    /// (the whole problem's row is).
+    /// Inside a screened bounce problem or the between-samples rounds of one: the solves of
+    /// its parts are not reported as done (the whole problem's row is).
     screened: bool,
 }
 
@@ -245,32 +246,7 @@ impl Planner<'_> {
             problem: name.to_string(),
             message: e.to_string(),
         })?;
-        let families = r
-            .report
-            .as_ref()
-            .map(|rep| families_out(rep, p))
-            .unwrap_or_default();
-        let row = ProblemOut {
-            name: name.to_string(),
-            kind: kind.to_string(),
-            n: p.n(),
-            m: p.m(),
-            jacobian_nonzeros: p.jacobian_structure().0.len(),
-            objective: r.objective(),
-            status: r.status.to_string(),
-            native_status: r.native_status.clone(),
-            iterations: r.iterations,
-            time_s: r.time_total.as_secs_f64(),
-            time_eval_s: r.time_in_evaluations.as_secs_f64(),
-            max_violation: r.max_violation(),
-            kkt_residual: r.kkt_residual(),
-            families,
-            terms: r.report.as_ref().map(terms_out).unwrap_or_default(),
-            x: r.x.clone(),
-            working_set,
-            search,
-            evaluations: Some((&r.evals).into()),
-        };
+        let row = problem_row(name, kind, p, &r, working_set, search);
         self.current.push(row.clone());
         // A solver that refuses its options has solved nothing: an option error, not an
         // unsolved problem with a worst row at the start (issue 12, item 10).
@@ -402,6 +378,14 @@ impl Planner<'_> {
     /// until the solution satisfies every row of the full problem. The row returned describes
     /// the full problem at the answer (its rows, families and violation); its time and
     /// evaluations add up all the solves.
+    ///
+    /// Between samples (issue 11, section 3): the rows carry the margins of
+    /// [`sample_margins`], first those of the direct movement (the problem's start); while the
+    /// answer needs more than it was given, the margins are raised to what it needs and the
+    /// problem is solved again from that answer (one start; should that fail, searched
+    /// anew), at most [`MARGIN_ROUNDS`] solves in all. An answer that still needs more after
+    /// the last is kept as it is: its rows hold with the margins it was given, and the plan's
+    /// check at ten times the resolution judges it (`bimanual plan` refuses a plan that fails).
     fn solve_bounce(
         &mut self,
         name: &str,
@@ -411,10 +395,115 @@ impl Planner<'_> {
         target: Option<&TargetClearance>,
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
-        let full =
-            bounce_posture(name, robot, setting, thetaf, free_hand, target, settings)?.compile()?;
+        let margins_at = |x: Option<&[f64]>| {
+            sample_margins(robot, setting, thetaf, free_hand, target, settings, x)
+        };
+        let mut margins = margins_at(None).need;
+        let was = std::mem::replace(&mut self.screened, true);
+        let first = self.solve_bounce_once(name, setting, thetaf, free_hand, target, &margins);
+        self.screened = was;
+        let (mut x, mut row) = match first {
+            Ok(v) => v,
+            Err(e) => {
+                if let Some(r) = self.current.last().cloned() {
+                    self.progress.done(&r);
+                }
+                return Err(e);
+            }
+        };
+        let search = row.search.clone();
+        let mut solves = 1;
+        let mut last_slack = f64::NEG_INFINITY;
+        while self.unsolved.last().is_none_or(|u| u.problem != name) {
+            let between = margins_at(Some(&x));
+            // Stop when the rows keep their clearance between samples, when the solves are
+            // spent, and when raising the margins no longer helps (a dip next to a given
+            // posture, which no margin moves).
+            if between.holds()
+                || solves == MARGIN_ROUNDS
+                || between.slack <= last_slack + MARGIN_PROGRESS
+                || !margins.raise(&between.need)
+            {
+                break;
+            }
+            last_slack = between.slack;
+            solves += 1;
+            let p = bounce_posture_with(
+                name,
+                robot,
+                setting,
+                thetaf,
+                free_hand,
+                target,
+                settings,
+                None,
+                Some(&margins),
+            )?
+            .compile()?;
+            let r = self
+                .solver
+                .solve(&p, &Start::point(x.clone()), &mut backends::NoObserver)
+                .ok()
+                .filter(|r| r.status.is_success());
+            let earlier = self.current.pop().unwrap_or_else(|| row.clone());
+            let next = match r {
+                Some(r) => {
+                    let out = problem_row(name, "bounce", &p, &r, None, search.clone());
+                    self.current.push(out.clone());
+                    (r.x, out)
+                }
+                None => {
+                    let was = std::mem::replace(&mut self.screened, true);
+                    let again =
+                        self.solve_bounce_once(name, setting, thetaf, free_hand, target, &margins);
+                    self.screened = was;
+                    match again {
+                        Ok(v) => v,
+                        Err(e) => {
+                            if let Some(r) = self.current.last().cloned() {
+                                self.progress.done(&r);
+                            }
+                            return Err(e);
+                        }
+                    }
+                }
+            };
+            x = next.0;
+            row = add_effort(next.1, &earlier);
+            if let Some(last) = self.current.last_mut() {
+                *last = row.clone();
+            }
+        }
+        self.progress.done(&row);
+        Ok((x, row))
+    }
+
+    /// One search of a bounce problem with the between-samples `margins`: through its
+    /// relaxation, or with `settings.screening`, by screened pairs.
+    fn solve_bounce_once(
+        &mut self,
+        name: &str,
+        setting: &ArmSetting,
+        thetaf: &[f64; N_JOINTS],
+        free_hand: bool,
+        target: Option<&TargetClearance>,
+        margins: &SampleMargins,
+    ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
+        let (robot, settings) = (&self.sc.robot, &self.sc.settings);
+        let full = bounce_posture_with(
+            name,
+            robot,
+            setting,
+            thetaf,
+            free_hand,
+            target,
+            settings,
+            None,
+            Some(margins),
+        )?
+        .compile()?;
         if !settings.screening {
-            let relaxed = bounce_posture(
+            let relaxed = bounce_posture_with(
                 name,
                 robot,
                 &setting.inscribed(),
@@ -422,6 +511,8 @@ impl Planner<'_> {
                 free_hand,
                 target,
                 settings,
+                None,
+                Some(margins),
             )?
             .compile()?;
             return self.solve(name, "bounce", &full, Some(&relaxed));
@@ -447,11 +538,12 @@ impl Planner<'_> {
                 target,
                 settings,
                 Some(&pairs),
+                Some(margins),
             )?
             .compile()?;
-            self.screened = true;
+            let was = std::mem::replace(&mut self.screened, true);
             let solved = self.solve(name, "bounce", &p, None);
-            self.screened = false;
+            self.screened = was;
             let (x, row) = solved?;
             // The row of the whole problem replaces those of the screened solves.
             self.current.pop();
@@ -502,7 +594,9 @@ impl Planner<'_> {
                     ..row
                 };
                 self.current.push(row.clone());
-                self.progress.done(&row);
+                if !self.screened {
+                    self.progress.done(&row);
+                }
                 return Ok((x, row));
             }
         }
@@ -577,6 +671,60 @@ impl Planner<'_> {
             d_ho: self.sc.robot.hand.d_ho(theta9),
             hand,
         })
+    }
+}
+
+/// The row of problem `p` solved as `r`.
+fn problem_row(
+    name: &str,
+    kind: &str,
+    p: &Problem,
+    r: &backends::SolveResult,
+    working_set: Option<WorkingSetOut>,
+    search: Option<SearchOut>,
+) -> ProblemOut {
+    let families = r
+        .report
+        .as_ref()
+        .map(|rep| families_out(rep, p))
+        .unwrap_or_default();
+    ProblemOut {
+        name: name.to_string(),
+        kind: kind.to_string(),
+        n: p.n(),
+        m: p.m(),
+        jacobian_nonzeros: p.jacobian_structure().0.len(),
+        objective: r.objective(),
+        status: r.status.to_string(),
+        native_status: r.native_status.clone(),
+        iterations: r.iterations,
+        time_s: r.time_total.as_secs_f64(),
+        time_eval_s: r.time_in_evaluations.as_secs_f64(),
+        max_violation: r.max_violation(),
+        kkt_residual: r.kkt_residual(),
+        families,
+        terms: r.report.as_ref().map(terms_out).unwrap_or_default(),
+        x: r.x.clone(),
+        working_set,
+        search,
+        evaluations: Some((&r.evals).into()),
+    }
+}
+
+/// `row` with the time, evaluations and iterations of `earlier` solves added.
+fn add_effort(row: ProblemOut, earlier: &ProblemOut) -> ProblemOut {
+    ProblemOut {
+        time_s: row.time_s + earlier.time_s,
+        time_eval_s: row.time_eval_s + earlier.time_eval_s,
+        evaluations: match (row.evaluations, earlier.evaluations) {
+            (Some(a), Some(b)) => Some(a.plus(&b)),
+            (a, b) => a.or(b),
+        },
+        iterations: match (row.iterations, earlier.iterations) {
+            (Some(a), Some(b)) => Some(a + b),
+            (a, b) => a.or(b),
+        },
+        ..row
     }
 }
 

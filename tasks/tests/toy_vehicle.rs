@@ -229,7 +229,15 @@ fn bounce_problems_are_verified_optima_from_several_starts() {
                     .flatten()
                     .fold(f64::INFINITY, |a, &b| a.min(b));
                 assert_eq!(s.objectives[s.chosen], Some(best), "{}", r.name);
-                assert_eq!(r.objective, best, "{}", r.name);
+                // The search's answer, or that answer solved again with the larger margins
+                // between samples that it needed (issue 11, section 3): a smaller feasible
+                // set, so no lower.
+                assert!(
+                    r.objective >= best - 1e-9 * best.max(1.0),
+                    "{}: {} below the search's {best}",
+                    r.name,
+                    r.objective
+                );
             }
         } else {
             assert!(r.search.is_none(), "{}", r.name);

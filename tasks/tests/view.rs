@@ -74,10 +74,8 @@ name = "small"
 robot = "builtin:aros"
 [settings]
 n_t = 8
-# At this coarse N_T the default 0.5 mm lets the hand dip into the table between samples, and
-# `plan` refuses a plan that fails its check (issue 12, item 9). With issue 11's exact shapes
-# N_T = 7 dips 1.8 mm with 2 mm (0.9 mm with 3 mm); N_T = 8 with 2 mm passes.
-sample_margin = 2.0
+# A coarse N_T: before the margins between samples (issue 11, section 3) this plan needed a
+# user sample_margin of 2 mm to pass `plan`'s check; now it passes with none.
 [solver]
 name = "sqp"
 [[objects]]
