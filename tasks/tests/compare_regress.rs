@@ -178,7 +178,9 @@ fn plan_writes_what_it_knows_and_keep_going_plans_the_rest() {
 fn compare_on_two_solvers_reports_every_row_and_writes_json_csv_and_profile() {
     let d = dir("compare14");
     let sc = d.join("one.toml");
-    std::fs::write(&sc, scenario(4, 1, |t| t)).unwrap();
+    // N_T = 6: at 4 and 5 the margins between samples (issue 11, section 3) leave Ipopt's
+    // answer to P1b at a KKT residual of 2e-6 to 5e-6, not verified.
+    std::fs::write(&sc, scenario(6, 1, |t| t)).unwrap();
     let (json, csv, svg) = (d.join("c.json"), d.join("c.csv"), d.join("c.svg"));
     let out = bimanual(&[
         "compare",
