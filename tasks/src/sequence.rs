@@ -448,7 +448,9 @@ impl Planner<'_> {
             let earlier = self.current.pop().unwrap_or_else(|| row.clone());
             let next = match r {
                 Some(r) => {
-                    let out = problem_row(name, "bounce", &p, &r, None, search.clone());
+                    // The search's records (its starts, its working set) stay the problem's.
+                    let ws = earlier.working_set.clone();
+                    let out = problem_row(name, "bounce", &p, &r, ws, search.clone());
                     self.current.push(out.clone());
                     (r.x, out)
                 }
