@@ -1245,7 +1245,13 @@ pub struct SphereMotion {
 }
 
 /// See [`SphereMotion`], with `substeps` grid steps per planning interval.
-pub fn sphere_motion(kin: &ArmKin, x: &[f64], n_t: usize, tb: f64, substeps: usize) -> SphereMotion {
+pub fn sphere_motion(
+    kin: &ArmKin,
+    x: &[f64],
+    n_t: usize,
+    tb: f64,
+    substeps: usize,
+) -> SphereMotion {
     let (theta0, thetaf, free_hand) = match &kin.layout {
         Layout::Bounce {
             theta0,
@@ -1287,7 +1293,9 @@ pub fn sphere_motion(kin: &ArmKin, x: &[f64], n_t: usize, tb: f64, substeps: usi
     let near = |j: usize| (j.max(2) - 1).max(1)..=(j + 2).min(nf.max(2) - 1);
     let (xyz, xy) = (&[0, 1, 2][..], &[0, 1][..]);
     let per_step = |f: &dyn Fn(usize, usize) -> f64| -> Vec<Vec<f64>> {
-        (0..nf).map(|j| (0..ns).map(|k| f(j, k)).collect()).collect()
+        (0..nf)
+            .map(|j| (0..ns).map(|k| f(j, k)).collect())
+            .collect()
     };
     let chord = |j: usize, k: usize, c: &[usize]| -> f64 {
         c.iter()
@@ -1304,7 +1312,10 @@ pub fn sphere_motion(kin: &ArmKin, x: &[f64], n_t: usize, tb: f64, substeps: usi
         }
         let v: Vec<f64> = near(j).map(|i| f(i, k)).collect();
         let top = v.iter().copied().fold(0.0, f64::max);
-        let change = v.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+        let change = v
+            .windows(2)
+            .map(|w| (w[1] - w[0]).abs())
+            .fold(0.0, f64::max);
         BOW_SAFETY * (top + change) / 8.0
     };
     SphereMotion {
@@ -1329,9 +1340,14 @@ fn half_space_bows(d: &[f64], _s: usize) -> Vec<f64> {
     let d2 = |j: usize| (d[j + 1] - 2.0 * d[j] + d[j - 1]).max(0.0);
     (0..nf)
         .map(|j| {
-            let v: Vec<f64> = ((j.max(2) - 1).max(1)..=(j + 2).min(nf - 1)).map(d2).collect();
+            let v: Vec<f64> = ((j.max(2) - 1).max(1)..=(j + 2).min(nf - 1))
+                .map(d2)
+                .collect();
             let top = v.iter().copied().fold(0.0, f64::max);
-            let change = v.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+            let change = v
+                .windows(2)
+                .map(|w| (w[1] - w[0]).abs())
+                .fold(0.0, f64::max);
             BOW_SAFETY * (top + change) / 8.0
         })
         .collect()

@@ -449,7 +449,7 @@ impl Planner<'_> {
             let next = match r {
                 Some(r) => {
                     // The search's records (its starts, its working set) stay the problem's.
-                    let ws = earlier.working_set.clone();
+                    let ws = earlier.working_set;
                     let out = problem_row(name, "bounce", &p, &r, ws, search.clone());
                     self.current.push(out.clone());
                     (r.x, out)

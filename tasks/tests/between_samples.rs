@@ -53,6 +53,9 @@ fn movement(n_t: usize, per_interval: usize) -> (ArmKin, Vec<f64>, Vec<Vec<[f64;
     (kin, x, fine)
 }
 
+/// A distance function of a point (mm).
+type Distance<'a> = dyn Fn(&[f64; 3]) -> f64 + 'a;
+
 fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -108,7 +111,7 @@ fn the_margin_bounds_the_distance_between_samples_on_a_fine_sampling() {
                 .prepared();
                 let ball = move |p: &[f64; 3]| dist(p, &mid);
                 let corner = |p: &[f64; 3]| boxed.signed_distance(*p);
-                let sets: [&dyn Fn(&[f64; 3]) -> f64; 2] = [&ball, &corner];
+                let sets: [&Distance<'_>; 2] = [&ball, &corner];
                 for d in sets {
                     let ends = d(&a).min(d(&b));
                     let low = path.iter().map(d).fold(f64::INFINITY, f64::min);
@@ -169,7 +172,10 @@ fn the_curvature_alone_does_not_bound_a_pass_by_a_point_or_a_corner() {
             assert!(low >= between_bound(ends, chord, bow, 0.0) - 1e-9);
         }
     }
-    assert!(short > 0, "no interval where the curvature alone falls short");
+    assert!(
+        short > 0,
+        "no interval where the curvature alone falls short"
+    );
 }
 
 /// A small scene (one cylinder, one box, one ellipsoid; a grasp and a transport) at a coarse
