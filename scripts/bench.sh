@@ -22,7 +22,8 @@ for r in $(seq 1 "$REPS"); do
   "$BIN" plan "$SCEN" --out "$TMP/new$r" > /dev/null 2>&1
 done
 for r in $(seq 1 "$IPOPT_REPS"); do
-  "$BIN" plan "$SCEN" --solver ipopt --starts 1 --out "$TMP/ipopt$r" > /dev/null 2>&1
+  # A plan that fails its own check still has its problems' rows (in plan.failed.json).
+  "$BIN" plan "$SCEN" --solver ipopt --starts 1 --out "$TMP/ipopt$r" > /dev/null 2>&1 || true
 done
 "$BIN" check "$TMP/new1/plan.json" > "$TMP/check.txt" 2>&1 || true
 # Issue 16: the same task with the hand-over made by both arms at once (joint problems).
@@ -51,7 +52,9 @@ print("Release build. **default**: `bimanual plan scenarios/toy-vehicle.toml` (t
 def load(kind, n):
     rows = {}
     for r in range(1, n + 1):
-        p = json.load(open(os.path.join(tmp, f"{kind}{r}", "plan.json")))
+        d = os.path.join(tmp, f"{kind}{r}")
+        f = os.path.join(d, "plan.json")
+        p = json.load(open(f if os.path.exists(f) else os.path.join(d, "plan.failed.json")))
         for mv in p["movements"]:
             for q in mv["problems"]:
                 rows.setdefault(q["name"], []).append(q)
