@@ -83,7 +83,7 @@ print("\n**Whole plan (sum of the solves): %.3f s with the default (median of %d
 print("`bimanual check` on the default plan: `%s`\n" % rd("check.txt").splitlines()[-1])
 both = load("both", reps)
 print(f"## The hand-over by both arms at once (issue 16; `scenarios/toy-vehicle-both.toml`, default path, median of {reps} plans)\n")
-print("P2a and P2b are the joint problems of both arms (the hand-over); the others are as in the task above.\n")
+print("P2a, P2b (the hand-over) and P3a, P3b (the two-handed carry) are the joint problems of both arms; the other movements are one arm's.\n")
 print("| problem | N | M | objective | starts (chosen) | iter | time_s | KKT |")
 print("|---|---:|---:|---:|---:|---:|---:|---:|")
 tb_ = [0.0] * reps
