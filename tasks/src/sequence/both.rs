@@ -19,18 +19,22 @@
 //! at every sample.
 
 use super::{
-    bounce_segment, carried_out, carried_spheres, object_out, other, slot, with_arm, Hold, Planner,
-    World,
+    add_effort, bounce_segment, carried_out, carried_spheres, object_out, other, problem_row, slot,
+    with_arm, Hold, Planner, World,
 };
 use crate::costs::CostUse;
 use crate::families::solid_row;
 use crate::kin::ArmKin;
 use crate::plan::{MovementOut, ObjectOut, ProblemOut, SecondArmOut, SegmentOut};
-use crate::problems::{add_bounce_arm, add_final_arm, ArmSetting, OtherArm, TargetClearance};
+use crate::problems::{
+    add_bounce_arm_with, add_final_arm, sample_margins, ArmSetting, OtherArm, SampleMargins,
+    TargetClearance, MARGIN_PROGRESS, MARGIN_ROUNDS,
+};
 use crate::scenario::{Grip, MovementSpec, Roles};
 use crate::trajectory::sample_postures;
 use crate::PlanError;
 use autodiff::Scalar;
+use backends::Start;
 use nlp_core::{Block, IndexSet, Model, Problem, Vars};
 use robot_model::{frame::dot, Arm, PreparedSolid, Vec3, N_JOINTS, N_SPHERES};
 use std::sync::Arc;
@@ -263,18 +267,46 @@ impl Planner<'_> {
     ) -> Result<([Vec<f64>; 2], ProblemOut), PlanError> {
         let sc = self.sc;
         let (robot, settings) = (&sc.robot, &sc.settings);
-        let build = |relaxed: bool| -> Result<Problem, PlanError> {
+        let setting = |k: usize, relaxed: bool| ArmSetting {
+            costs: scaled(&sc.costs_bounce, factor(parts[k].arm)),
+            relaxed,
+            ..parts[k].setting.clone()
+        };
+        let n_first = if free[0] { 9 } else { 7 };
+        // Between samples (issue 11, section 3), each arm's rows against the torso, the table
+        // and the obstacles: the margins of the direct movements first, raised while an answer
+        // needs more (as `Planner::solve_bounce` does for one arm). The rows between the two
+        // arms and against the object in the other hand have none; `check` judges them.
+        let margins_at = |x: Option<&[f64]>| -> [crate::problems::BetweenSamples; 2] {
+            std::array::from_fn(|k| {
+                let xk = x.map(|x| if k == 0 { &x[..n_first] } else { &x[n_first..] });
+                sample_margins(
+                    robot,
+                    &setting(k, false),
+                    &thetaf[k],
+                    free[k],
+                    None,
+                    settings,
+                    xk,
+                )
+            })
+        };
+        let build = |relaxed: bool, margins: &[SampleMargins; 2]| -> Result<Problem, PlanError> {
             let mut m = Model::new(name);
             let mut vars: Vec<(Vars, Arc<ArmKin>)> = Vec::new();
             for (k, p) in parts.iter().enumerate() {
                 m.set_prefix(&format!("{}.", p.arm.key()));
-                let s = ArmSetting {
-                    costs: scaled(&sc.costs_bounce, factor(p.arm)),
-                    relaxed,
-                    ..p.setting.clone()
-                };
-                vars.push(add_bounce_arm(
-                    &mut m, name, robot, &s, &thetaf[k], free[k], None, settings, None,
+                vars.push(add_bounce_arm_with(
+                    &mut m,
+                    name,
+                    robot,
+                    &setting(k, relaxed),
+                    &thetaf[k],
+                    free[k],
+                    None,
+                    settings,
+                    None,
+                    Some(&margins[k]),
                 )?);
             }
             m.set_prefix("");
@@ -287,9 +319,43 @@ impl Planner<'_> {
             extra(&mut m, &vars, relaxed)?;
             Ok(m.compile()?)
         };
-        let (p, q) = (build(false)?, build(true)?);
-        let (x, row) = self.solve(name, "bounce", &p, Some(&q))?;
-        let n_first = if free[0] { 9 } else { 7 };
+        let mut margins = margins_at(None).map(|b| b.need);
+        let (p, q) = (build(false, &margins)?, build(true, &margins)?);
+        let (mut x, mut row) = self.solve(name, "bounce", &p, Some(&q))?;
+        let search = row.search.clone();
+        let (mut solves, mut last_slack) = (1, f64::NEG_INFINITY);
+        loop {
+            let between = margins_at(Some(&x));
+            let slack = between[0].slack.min(between[1].slack);
+            let raised = {
+                let [a, b] = &mut margins;
+                let ra = a.raise(&between[0].need);
+                let rb = b.raise(&between[1].need);
+                ra || rb
+            };
+            if between.iter().all(|b| b.holds())
+                || solves == MARGIN_ROUNDS
+                || slack <= last_slack + MARGIN_PROGRESS
+                || !raised
+            {
+                break;
+            }
+            last_slack = slack;
+            solves += 1;
+            let p = build(false, &margins)?;
+            let r = self
+                .solver
+                .solve(&p, &Start::point(x.clone()), &mut backends::NoObserver)
+                .ok()
+                .filter(|r| r.status.is_success());
+            // An answer the raised margins cannot be solved from is kept as it is.
+            let Some(r) = r else { break };
+            let earlier = self.current.pop().unwrap_or_else(|| row.clone());
+            let out = problem_row(name, "bounce", &p, &r, None, search.clone());
+            row = add_effort(out, &earlier);
+            self.current.push(row.clone());
+            x = r.x;
+        }
         Ok(([x[..n_first].to_vec(), x[n_first..].to_vec()], row))
     }
 
