@@ -8,8 +8,8 @@ use crate::plan::{
     SCHEMA,
 };
 use crate::problems::{
-    bounce_posture_with, final_posture, sample_margins, screen_pairs, ArmSetting, Obstacle,
-    OtherArm, PoseTarget, SampleMargins, TargetClearance, MARGIN_PROGRESS, MARGIN_ROUNDS,
+    bounce_posture_with, final_posture, sample_margins, screen_pairs, ArmSetting, BetweenSamples,
+    Obstacle, OtherArm, PoseTarget, SampleMargins, TargetClearance, MARGIN_PROGRESS, MARGIN_ROUNDS,
     SCREEN_DISTANCE,
 };
 use crate::scenario::{Grip, MovementKind, MovementSpec, Scenario, SceneObject};
@@ -411,22 +411,15 @@ impl Planner<'_> {
                 return Err(e);
             }
         };
-        let search = row.search.clone();
-        let mut solves = 1;
-        let mut last_slack = f64::NEG_INFINITY;
-        while self.unsolved.last().is_none_or(|u| u.problem != name) {
-            let between = margins_at(Some(&x));
-            // Stop when the rows keep their clearance between samples, when the solves are
-            // spent, and when raising the margins no longer helps (a dip next to a given
-            // posture, which no margin moves).
-            if between.holds()
-                || solves == MARGIN_ROUNDS
-                || between.slack <= last_slack + MARGIN_PROGRESS
-                || !margins.raise(&between.need)
-            {
-                break;
-            }
-            last_slack = between.slack;
+        let (mut solves, mut last_slack) = (1, f64::NEG_INFINITY);
+        while self.unsolved.last().is_none_or(|u| u.problem != name)
+            && another_round(
+                &[margins_at(Some(&x))],
+                std::slice::from_mut(&mut margins),
+                solves,
+                &mut last_slack,
+            )
+        {
             solves += 1;
             let p = bounce_posture_with(
                 name,
@@ -440,26 +433,16 @@ impl Planner<'_> {
                 Some(&margins),
             )?
             .compile()?;
-            let r = self
-                .solver
-                .solve(&p, &Start::point(x.clone()), &mut backends::NoObserver)
-                .ok()
-                .filter(|r| r.status.is_success());
-            let earlier = self.current.pop().unwrap_or_else(|| row.clone());
-            let next = match r {
-                Some(r) => {
-                    // The search's records (its starts, its working set) stay the problem's.
-                    let ws = earlier.working_set;
-                    let out = problem_row(name, "bounce", &p, &r, ws, search.clone());
-                    self.current.push(out.clone());
-                    (r.x, out)
-                }
+            (x, row) = match self.resolve_from(name, &p, &x, &row) {
+                Some(next) => next,
                 None => {
+                    // Searched anew with the raised margins.
+                    let earlier = self.current.pop().unwrap_or_else(|| row.clone());
                     let was = std::mem::replace(&mut self.screened, true);
                     let again =
                         self.solve_bounce_once(name, setting, thetaf, free_hand, target, &margins);
                     self.screened = was;
-                    match again {
+                    let (x, again) = match again {
                         Ok(v) => v,
                         Err(e) => {
                             if let Some(r) = self.current.last().cloned() {
@@ -467,17 +450,47 @@ impl Planner<'_> {
                             }
                             return Err(e);
                         }
+                    };
+                    let row = add_effort(again, &earlier);
+                    if let Some(last) = self.current.last_mut() {
+                        *last = row.clone();
                     }
+                    (x, row)
                 }
             };
-            x = next.0;
-            row = add_effort(next.1, &earlier);
-            if let Some(last) = self.current.last_mut() {
-                *last = row.clone();
-            }
         }
         self.progress.done(&row);
         Ok((x, row))
+    }
+
+    /// Solves bounce problem `p` again from `x` (one start), after its margins between samples
+    /// were raised. The problem's row in `self.current` (`row`) becomes the new solve's, with
+    /// the effort of the earlier ones added and its search and working-set records kept.
+    /// `None` when the solve fails; the earlier row then stays.
+    fn resolve_from(
+        &mut self,
+        name: &str,
+        p: &Problem,
+        x: &[f64],
+        row: &ProblemOut,
+    ) -> Option<(Vec<f64>, ProblemOut)> {
+        let r = self
+            .solver
+            .solve(p, &Start::point(x.to_vec()), &mut backends::NoObserver)
+            .ok()
+            .filter(|r| r.status.is_success())?;
+        let earlier = self.current.pop().unwrap_or_else(|| row.clone());
+        let out = problem_row(
+            name,
+            "bounce",
+            p,
+            &r,
+            earlier.working_set,
+            earlier.search.clone(),
+        );
+        let next = add_effort(out, &earlier);
+        self.current.push(next.clone());
+        Some((r.x, next))
     }
 
     /// One search of a bounce problem with the between-samples `margins`: through its
@@ -674,6 +687,38 @@ impl Planner<'_> {
             hand,
         })
     }
+}
+
+/// One round of the fixed point between samples (issue 11, section 3) after an answer whose
+/// rows need `between` (one per arm of the problem): whether to solve again, with `margins`
+/// raised to what the answer needs. It stops when every row keeps its clearance between
+/// samples, when [`MARGIN_ROUNDS`] solves are spent, and when raising no longer helps: the
+/// least slack gained less than [`MARGIN_PROGRESS`] since `last_slack`, or no margin grew (a
+/// dip next to a given posture, which no margin moves).
+fn another_round(
+    between: &[BetweenSamples],
+    margins: &mut [SampleMargins],
+    solves: usize,
+    last_slack: &mut f64,
+) -> bool {
+    let slack = between
+        .iter()
+        .map(|b| b.slack)
+        .fold(f64::INFINITY, f64::min);
+    if between.iter().all(|b| b.holds())
+        || solves == MARGIN_ROUNDS
+        || slack <= *last_slack + MARGIN_PROGRESS
+    {
+        return false;
+    }
+    let mut raised = false;
+    for (m, b) in margins.iter_mut().zip(between) {
+        raised |= m.raise(&b.need);
+    }
+    if raised {
+        *last_slack = slack;
+    }
+    raised
 }
 
 /// The row of problem `p` solved as `r`.

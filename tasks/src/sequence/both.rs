@@ -19,8 +19,8 @@
 //! at every sample.
 
 use super::{
-    add_effort, bounce_segment, carried_out, carried_spheres, object_out, other, problem_row, slot,
-    with_arm, Hold, Planner, World,
+    another_round, bounce_segment, carried_out, carried_spheres, object_out, other, slot, with_arm,
+    Hold, Planner, World,
 };
 use crate::costs::CostUse;
 use crate::families::solid_row;
@@ -28,13 +28,12 @@ use crate::kin::ArmKin;
 use crate::plan::{MovementOut, ObjectOut, ProblemOut, SecondArmOut, SegmentOut};
 use crate::problems::{
     add_bounce_arm_with, add_final_arm, sample_margins, ArmSetting, OtherArm, SampleMargins,
-    TargetClearance, MARGIN_PROGRESS, MARGIN_ROUNDS,
+    TargetClearance,
 };
 use crate::scenario::{Grip, MovementSpec, Roles};
 use crate::trajectory::sample_postures;
 use crate::PlanError;
 use autodiff::Scalar;
-use backends::Start;
 use nlp_core::{Block, IndexSet, Model, Problem, Vars};
 use robot_model::{frame::dot, Arm, PreparedSolid, Vec3, N_JOINTS, N_SPHERES};
 use std::sync::Arc;
@@ -322,39 +321,17 @@ impl Planner<'_> {
         let mut margins = margins_at(None).map(|b| b.need);
         let (p, q) = (build(false, &margins)?, build(true, &margins)?);
         let (mut x, mut row) = self.solve(name, "bounce", &p, Some(&q))?;
-        let search = row.search.clone();
         let (mut solves, mut last_slack) = (1, f64::NEG_INFINITY);
-        loop {
-            let between = margins_at(Some(&x));
-            let slack = between[0].slack.min(between[1].slack);
-            let raised = {
-                let [a, b] = &mut margins;
-                let ra = a.raise(&between[0].need);
-                let rb = b.raise(&between[1].need);
-                ra || rb
-            };
-            if between.iter().all(|b| b.holds())
-                || solves == MARGIN_ROUNDS
-                || slack <= last_slack + MARGIN_PROGRESS
-                || !raised
-            {
-                break;
-            }
-            last_slack = slack;
+        while self.unsolved.last().is_none_or(|u| u.problem != name)
+            && another_round(&margins_at(Some(&x)), &mut margins, solves, &mut last_slack)
+        {
             solves += 1;
             let p = build(false, &margins)?;
-            let r = self
-                .solver
-                .solve(&p, &Start::point(x.clone()), &mut backends::NoObserver)
-                .ok()
-                .filter(|r| r.status.is_success());
             // An answer the raised margins cannot be solved from is kept as it is.
-            let Some(r) = r else { break };
-            let earlier = self.current.pop().unwrap_or_else(|| row.clone());
-            let out = problem_row(name, "bounce", &p, &r, None, search.clone());
-            row = add_effort(out, &earlier);
-            self.current.push(row.clone());
-            x = r.x;
+            let Some(next) = self.resolve_from(name, &p, &x, &row) else {
+                break;
+            };
+            (x, row) = next;
         }
         Ok(([x[..n_first].to_vec(), x[n_first..].to_vec()], row))
     }
