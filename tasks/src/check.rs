@@ -495,36 +495,34 @@ fn check_samples(
             SAMPLE_JOINT_TOLERANCE,
         );
     }
-    let diffs: Vec<_> = (0..expected)
-        .map(|i| {
-            let h = model.forward(&postures[i]).frames[7].p;
-            let r = m.hand_path[i];
-            let d = (0..3).map(|a| (r[a] - h[a]).powi(2)).sum::<f64>().sqrt();
-            (i, 0, 0.0, 0.0, d)
-        })
-        .collect();
-    push(
-        ViolationKind::SampleHandPath,
-        &|i, _, _, _| {
-            format!(
-                "{f}.hand_path[{i}] is off the moving hand's palm point from the segments \
-                 (tolerance {SAMPLE_HAND_TOLERANCE} mm)"
-            )
-        },
-        diffs,
-        SAMPLE_HAND_TOLERANCE,
-    );
+    // The moving hand's palm path, and in a movement of both arms the second hand's.
+    let mut paths = vec![(
+        "hand_path",
+        "the moving hand's palm point from the segments",
+        model,
+        postures,
+        &m.hand_path,
+    )];
     if let Some(sec) = &m.second {
         count("second.hand_path", sec.hand_path.len())?;
-        let other = robot.arm(if mov.arm == Arm::Left {
+        let other = if mov.arm == Arm::Left {
             Arm::Right
         } else {
             Arm::Left
-        });
+        };
+        paths.push((
+            "second.hand_path",
+            "the second hand's palm point from its segments",
+            robot.arm(other),
+            times.iter().map(|&t| mov.idle_at(t)).collect(),
+            &sec.hand_path,
+        ));
+    }
+    for (field, whose, model, qs, recorded) in paths {
         let diffs: Vec<_> = (0..expected)
             .map(|i| {
-                let h = other.forward(&mov.idle_at(times[i])).frames[7].p;
-                let r = sec.hand_path[i];
+                let h = model.forward(&qs[i]).frames[7].p;
+                let r = recorded[i];
                 let d = (0..3).map(|a| (r[a] - h[a]).powi(2)).sum::<f64>().sqrt();
                 (i, 0, 0.0, 0.0, d)
             })
@@ -532,10 +530,7 @@ fn check_samples(
         push(
             ViolationKind::SampleHandPath,
             &|i, _, _, _| {
-                format!(
-                    "{f}.second.hand_path[{i}] is off the second hand's palm point from its \
-                     segments (tolerance {SAMPLE_HAND_TOLERANCE} mm)"
-                )
+                format!("{f}.{field}[{i}] is off {whose} (tolerance {SAMPLE_HAND_TOLERANCE} mm)")
             },
             diffs,
             SAMPLE_HAND_TOLERANCE,
