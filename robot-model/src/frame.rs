@@ -47,6 +47,15 @@ pub fn to_local<S: Scalar>(centre: &[f64; 3], r: &[[f64; 3]; 3], p: &Vec3<S>) ->
     std::array::from_fn(|j| d[0] * r[0][j] + d[1] * r[1][j] + d[2] * r[2][j])
 }
 
+/// The cross product `a x b`.
+pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
 /// Two unit vectors `u, v` that complete the unit vector `z` to a right-handed orthonormal
 /// basis `(u, v, z)`.
 pub fn complete_basis(z: [f64; 3]) -> ([f64; 3], [f64; 3]) {

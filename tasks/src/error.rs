@@ -79,7 +79,7 @@ pub enum PlanError {
         violation: f64,
     },
     /// An object without a diameter was to be grasped.
-    #[error("object `{object}` is not a cylinder and cannot be grasped")]
+    #[error("object `{object}` is neither a cylinder nor a box, or not the shape its grip is for: it cannot be grasped")]
     NotGraspable {
         /// The object.
         object: String,

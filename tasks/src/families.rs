@@ -370,6 +370,9 @@ pub struct PoseRows {
     pub z_tar: [f64; 3],
     /// d_HO(theta_9) (mm).
     pub d_ho: f64,
+    /// z7's direction where the grip fixes it (a box's pinch): one more row as a square
+    /// (`|z7 - a|^2 <= delta_or`), two as equalities (`z7 . (z_tar x a) = 0`, `z7 . a >= 0`).
+    pub approach: Option<[f64; 3]>,
     /// Rows as squares or as equalities.
     pub mode: PoseMode,
 }
@@ -404,6 +407,10 @@ impl Block for PoseRows {
                 let h2 = sub(f7.x, cst3(self.z_tar));
                 out[0] = dot(h1, h1);
                 out[1] = dot(h2, h2);
+                if let Some(a) = self.approach {
+                    let h3 = sub(f7.z, cst3(a));
+                    out[2] = dot(h3, h3);
+                }
             }
             PoseMode::Equality => {
                 let (u, v) = self.basis();
@@ -413,6 +420,11 @@ impl Block for PoseRows {
                 out[3] = dot(f7.x, cst3(u));
                 out[4] = dot(f7.x, cst3(v));
                 out[5] = dot(f7.x, cst3(self.z_tar));
+                if let Some(a) = self.approach {
+                    let w = robot_model::frame::cross(self.z_tar, a);
+                    out[6] = dot(f7.z, cst3(w));
+                    out[7] = dot(f7.z, cst3(a));
+                }
             }
         }
     }

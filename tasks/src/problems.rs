@@ -490,6 +490,10 @@ pub struct PoseTarget {
     pub d_ho: f64,
     /// The hand joints at the final posture: spread, three flexions (rad).
     pub hand: [f64; 4],
+    /// The direction of z7 (unit, orthogonal to `z_tar`) where the grip fixes it: a box's
+    /// pinch ([`crate::scenario::Grip::Box`]) comes from outside one face. `None`: a
+    /// cylinder's side grasp, free about the axis.
+    pub approach: Option<[f64; 3]>,
 }
 
 fn sphere_set(kin: &ArmKin) -> Vec<String> {
@@ -695,37 +699,49 @@ pub fn add_final_arm(
         x_tar: target.x_tar,
         z_tar: target.z_tar,
         d_ho: target.d_ho,
+        approach: target.approach,
         mode: settings.pose_mode,
     };
     match settings.pose_mode {
         PoseMode::Squared => {
             let (dp, dor) = (settings.delta_pos, settings.delta_or);
-            m.constraints(
-                "pose",
-                IndexSet::named("h", &["position", "orientation"]),
-                pose,
-            )
-            .block_dims(0)
-            .reads(&[theta.all()])
-            .bounds_with(move |i| (f64::NEG_INFINITY, if i[0] == 0 { dp } else { dor }))
-            .add()?;
+            let rows: &[&str] = if target.approach.is_some() {
+                &["position", "orientation", "approach"]
+            } else {
+                &["position", "orientation"]
+            };
+            m.constraints("pose", IndexSet::named("h", rows), pose)
+                .block_dims(0)
+                .reads(&[theta.all()])
+                .bounds_with(move |i| (f64::NEG_INFINITY, if i[0] == 0 { dp } else { dor }))
+                .add()?;
         }
         PoseMode::Equality => {
-            m.constraints(
-                "pose",
-                IndexSet::named("h", &["x", "y", "z", "axis_u", "axis_v", "axis_dir"]),
-                pose,
-            )
-            .block_dims(0)
-            .reads(&[theta.all()])
-            .bounds_with(|i| {
-                if i[0] == 5 {
-                    (0.0, f64::INFINITY)
-                } else {
-                    (0.0, 0.0)
-                }
-            })
-            .add()?;
+            let rows: &[&str] = if target.approach.is_some() {
+                &[
+                    "x",
+                    "y",
+                    "z",
+                    "axis_u",
+                    "axis_v",
+                    "axis_dir",
+                    "approach_w",
+                    "approach_dir",
+                ]
+            } else {
+                &["x", "y", "z", "axis_u", "axis_v", "axis_dir"]
+            };
+            m.constraints("pose", IndexSet::named("h", rows), pose)
+                .block_dims(0)
+                .reads(&[theta.all()])
+                .bounds_with(|i| {
+                    if i[0] == 5 || i[0] == 7 {
+                        (0.0, f64::INFINITY)
+                    } else {
+                        (0.0, 0.0)
+                    }
+                })
+                .add()?;
         }
     }
     add_collisions(

@@ -81,6 +81,14 @@ impl SceneObject {
         self.shape.axis()
     }
 
+    /// The half extents (mm) when it is a box (it can then be pinched, [`Grip::Box`]).
+    pub fn box_half(&self) -> Option<[f64; 3]> {
+        match self.shape.kind {
+            SolidKind::Box { half } => Some(half),
+            _ => None,
+        }
+    }
+
     /// Diameter and height when it is a cylinder (it can then be grasped).
     pub fn cylinder(&self) -> Option<(f64, f64)> {
         match self.shape.kind {
@@ -93,14 +101,73 @@ impl SceneObject {
     }
 }
 
-/// How a hand holds a cylinder: the grasp point on the axis at `offset` mm from the centre
-/// (along the axis), and the hand axis x7 along the object's axis (`up`) or against it (`down`).
+/// How a hand holds an object.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grip {
-    /// Offset of the grasp point along the axis (mm).
-    pub offset: f64,
-    /// x7 along (+1) or against (-1) the object's axis.
-    pub x7_sign: f64,
+pub enum Grip {
+    /// A side grasp of a cylinder: the grasp point on the axis at `offset` mm from the centre
+    /// (along the axis), and the hand axis x7 along the object's axis (`up`, +1) or against it
+    /// (`down`, -1); the hand may come from any side around the axis.
+    Cylinder {
+        /// Offset of the grasp point along the axis (mm).
+        offset: f64,
+        /// x7 along (+1) or against (-1) the object's axis.
+        x7_sign: f64,
+    },
+    /// A pinch of a box across two of its opposite faces (issue 16, the bimanual grasp of a
+    /// large object): the hand comes from outside `face`, its palm's z7 pointing into the box
+    /// along the face's inward normal, its axis x7 along the box axis `x7`, and the fingers
+    /// close across the third axis, on the two faces `depth` mm inside `face`'s edge. The
+    /// grasp point is the face's centre moved `depth` inwards and `offset` mm along x7. The
+    /// aperture is the box's size across the third axis.
+    Box {
+        /// The face the hand comes from, in the box's own frame.
+        face: Face,
+        /// The direction of x7, one of the box's axes along `face`.
+        x7: Face,
+        /// How far inside the face the fingers close (mm, > 0).
+        depth: f64,
+        /// The grasp point's offset along x7 from the face's centre (mm).
+        offset: f64,
+    },
+}
+
+impl Grip {
+    /// The hand's aperture (mm) holding `obj` with this grip: a cylinder's diameter, a box's
+    /// size across the pinch; `None` when the grip does not fit the object's shape.
+    pub fn aperture(&self, obj: &SceneObject) -> Option<f64> {
+        match self {
+            Grip::Cylinder { .. } => obj.cylinder().map(|c| c.0),
+            Grip::Box { face, x7, .. } => obj.box_half().map(|h| 2.0 * h[3 - face.axis - x7.axis]),
+        }
+    }
+}
+
+/// One of a box's six faces (or axis directions), in its own frame: the axis (0 = x, 1 = y,
+/// 2 = z) and the side (+1 or -1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    /// The box axis.
+    pub axis: usize,
+    /// Its sign: +1 or -1.
+    pub sign: f64,
+}
+
+impl Face {
+    /// The unit vector in the box's frame.
+    pub fn unit(&self) -> [f64; 3] {
+        let mut v = [0.0; 3];
+        v[self.axis] = self.sign;
+        v
+    }
+
+    /// How the scenario writes it: `+x`, `-y`, ...
+    pub fn key(&self) -> String {
+        format!(
+            "{}{}",
+            if self.sign > 0.0 { '+' } else { '-' },
+            ["x", "y", "z"][self.axis]
+        )
+    }
 }
 
 /// What a movement does.

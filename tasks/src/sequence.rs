@@ -668,6 +668,8 @@ impl Planner<'_> {
         }
     }
 
+    /// The pose the hand must reach to hold `obj` with `grip` when the object's centre is at
+    /// `centre` (its orientation as declared).
     fn pose_target(
         &self,
         obj: &SceneObject,
@@ -675,17 +677,50 @@ impl Planner<'_> {
         grip: Grip,
         hand: [f64; 4],
     ) -> Result<PoseTarget, PlanError> {
-        let axis = obj.axis();
-        let (d, _) = obj.cylinder().ok_or_else(|| PlanError::NotGraspable {
+        let not_graspable = || PlanError::NotGraspable {
             object: obj.name.clone(),
-        })?;
-        let theta9 = self.sc.robot.hand.grip_theta_from_diameter(d)?;
-        Ok(PoseTarget {
-            x_tar: std::array::from_fn(|k| centre[k] + grip.offset * axis[k]),
-            z_tar: axis.map(|a| a * grip.x7_sign),
-            d_ho: self.sc.robot.hand.d_ho(theta9),
-            hand,
-        })
+        };
+        let hand_model = &self.sc.robot.hand;
+        match grip {
+            Grip::Cylinder { offset, x7_sign } => {
+                let axis = obj.axis();
+                let (d, _) = obj.cylinder().ok_or_else(not_graspable)?;
+                let theta9 = hand_model.grip_theta_from_diameter(d)?;
+                Ok(PoseTarget {
+                    x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
+                    z_tar: axis.map(|a| a * x7_sign),
+                    d_ho: hand_model.d_ho(theta9),
+                    hand,
+                    approach: None,
+                })
+            }
+            Grip::Box {
+                face,
+                x7,
+                depth,
+                offset,
+            } => {
+                let half = obj.box_half().ok_or_else(not_graspable)?;
+                let pinch = 3 - face.axis - x7.axis;
+                let theta9 = hand_model.grip_theta_from_diameter(2.0 * half[pinch])?;
+                let r = obj.shape.rotation();
+                let world = |v: [f64; 3]| -> [f64; 3] {
+                    std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
+                };
+                let (n, a) = (face.unit(), x7.unit());
+                // The face's centre, `depth` inwards, `offset` along x7 (the box's frame).
+                let local: [f64; 3] =
+                    std::array::from_fn(|k| n[k] * (half[face.axis] - depth) + a[k] * offset);
+                let p = world(local);
+                Ok(PoseTarget {
+                    x_tar: std::array::from_fn(|k| centre[k] + p[k]),
+                    z_tar: world(a),
+                    d_ho: hand_model.d_ho(theta9),
+                    hand,
+                    approach: Some(world(n).map(|v| -v)),
+                })
+            }
+        }
     }
 }
 
@@ -1154,9 +1189,14 @@ impl Planner<'_> {
                 object_name = Some(object.clone());
                 let oi = world.find(object).ok_or_else(|| missing(object))?;
                 let obj = world.objects[oi].object.clone();
-                let theta9 = robot
-                    .hand
-                    .grip_theta_from_diameter(obj.cylinder().map_or(0.0, |c| c.0))?;
+                let theta9 =
+                    robot
+                        .hand
+                        .grip_theta_from_diameter(grip.aperture(&obj).ok_or_else(|| {
+                            PlanError::NotGraspable {
+                                object: obj.name.clone(),
+                            }
+                        })?)?;
                 let target =
                     self.pose_target(&obj, obj.shape.centre, *grip, [0.0, theta9, theta9, theta9])?;
                 let setting = self.setting(world, arm, &[oi], &sc.costs_final);

@@ -62,6 +62,7 @@ pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Solid), PlanE
         z_tar: [0.0, 0.0, -1.0],
         d_ho: robot.hand.d_ho(theta9),
         hand: [0.0, theta9, theta9, theta9],
+        approach: None,
     };
     let setting = ArmSetting {
         theta0: left.home(),

@@ -1,7 +1,7 @@
 //! The scenario file as written (serde) and its conversion, value by value, into the
 //! validated types of [`super`].
 
-use super::{Grip, MovementKind, MovementSpec, Roles, SceneObject};
+use super::{Face, Grip, MovementKind, MovementSpec, Roles, SceneObject};
 use crate::problems::PlannerSettings;
 use robot_model::{Arm, Robot, Solid, SolidKind};
 use serde::Deserialize;
@@ -115,8 +115,15 @@ pub(super) struct RawObject {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawGrip {
-    pub(super) offset: f64,
+    #[serde(default)]
+    pub(super) offset: Option<f64>,
     pub(super) x7: String,
+    /// A box grip's face (`+x`, `-y`, ...).
+    #[serde(default)]
+    pub(super) face: Option<String>,
+    /// A box grip's depth (mm).
+    #[serde(default)]
+    pub(super) depth: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -332,9 +339,9 @@ pub(super) fn movement(
             .ok_or_else(|| err("object", "missing".into()))?;
         match objects.iter().find(|o| o.name == name) {
             None => Err(err("object", format!("unknown object `{name}`"))),
-            Some(o) if o.cylinder().is_none() => Err(err(
+            Some(o) if o.cylinder().is_none() && o.box_half().is_none() => Err(err(
                 "object",
-                format!("`{name}` is not a cylinder: the grip needs a diameter"),
+                format!("`{name}` is neither a cylinder nor a box: no grip holds it"),
             )),
             Some(_) => Ok(name),
         }
@@ -349,52 +356,18 @@ pub(super) fn movement(
             None => Err(err("to", "missing".into())),
         }
     };
-    let grip = |missing: &str| -> Result<Grip, (String, String)> {
+    let grip = |missing: &str, name: &str| -> Result<Grip, (String, String)> {
         let g = m.grip.as_ref().ok_or_else(|| err("grip", missing.into()))?;
-        let x7_sign = match g.x7.as_str() {
-            "up" => 1.0,
-            "down" => -1.0,
-            other => {
-                return Err(err(
-                    "grip.x7",
-                    format!("`{other}` is neither `up` nor `down`"),
-                ))
-            }
-        };
-        if !g.offset.is_finite() {
-            return Err(err("grip.offset", "must be finite".into()));
-        }
-        Ok(Grip {
-            offset: g.offset,
-            x7_sign,
-        })
+        let obj = objects
+            .iter()
+            .find(|o| o.name == name)
+            .ok_or_else(|| err("object", format!("unknown object `{name}`")))?;
+        grip_of(g, "grip", obj, robot, &m.name)
     };
     let kind = match m.kind.as_str() {
         "reach_to_grasp" => {
-            let grip = grip("missing")?;
             let name = object()?;
-            // The hand must close on it (issue 12, item 10: the message names the movement and
-            // the object).
-            let d = objects
-                .iter()
-                .find(|o| o.name == name)
-                .and_then(|o| o.cylinder())
-                .map_or(0.0, |c| c.0);
-            if let Err(e) = robot.hand.grip_theta_from_diameter(d) {
-                let why = match e {
-                    robot_model::GripError::TooWide { max_aperture, .. } => format!(
-                        "its diameter {d} mm is wider than the hand opens ({max_aperture:.1} mm)"
-                    ),
-                    robot_model::GripError::TooNarrow { min_aperture, .. } => format!(
-                        "its diameter {d} mm is narrower than the hand closes ({min_aperture:.1} mm)"
-                    ),
-                    e => e.to_string(),
-                };
-                return Err(err(
-                    "object",
-                    format!("movement `{}` cannot grasp object `{name}`: {why}", m.name),
-                ));
-            }
+            let grip = grip("missing", &name)?;
             MovementKind::ReachToGrasp {
                 object: name,
                 grip,
@@ -422,11 +395,14 @@ pub(super) fn movement(
             }
         }
         "return_home" => MovementKind::ReturnHome,
-        "hand_over" if arm.is_none() => MovementKind::HandOver {
-            grip: grip("missing (the receiving hand's grip)")?,
-            object: object()?,
-            to: to()?,
-        },
+        "hand_over" if arm.is_none() => {
+            let object = object()?;
+            MovementKind::HandOver {
+                grip: grip("missing (the receiving hand's grip)", &object)?,
+                object,
+                to: to()?,
+            }
+        }
         other => {
             return Err(err(
                 "kind",
@@ -442,6 +418,137 @@ pub(super) fn movement(
         kind,
         roles,
     })
+}
+
+/// A grip on `obj` as the scenario writes it at `field` (`grip`, or `right.grip` ...): a
+/// cylinder's side grasp (`offset`, `x7 = "up"|"down"`) or a box's pinch (`face`, `x7` one of
+/// `+x`..`-z` along the face, `depth`, `offset`), which the hand must be able to close on
+/// (issue 12, item 10: the message names the movement and the object).
+pub(super) fn grip_of(
+    g: &RawGrip,
+    field: &str,
+    obj: &SceneObject,
+    robot: &Robot,
+    movement: &str,
+) -> Result<Grip, (String, String)> {
+    let err = |f: &str, msg: String| (format!("{field}{f}"), msg);
+    let name = &obj.name;
+    let offset = g.offset.unwrap_or(0.0);
+    if !offset.is_finite() {
+        return Err(err(".offset", "must be finite".into()));
+    }
+    let (grip, aperture) = if let Some((d, _)) = obj.cylinder() {
+        if g.face.is_some() || g.depth.is_some() {
+            return Err(err(
+                "",
+                format!(
+                    "`{name}` is a cylinder: its grip has `offset` and `x7`, not `face` or `depth`"
+                ),
+            ));
+        }
+        if g.offset.is_none() {
+            return Err(err(".offset", "missing".into()));
+        }
+        let x7_sign = match g.x7.as_str() {
+            "up" => 1.0,
+            "down" => -1.0,
+            other => return Err(err(".x7", format!("`{other}` is neither `up` nor `down`"))),
+        };
+        (Grip::Cylinder { offset, x7_sign }, d)
+    } else if let Some(half) = obj.box_half() {
+        let face = g
+            .face
+            .as_deref()
+            .ok_or_else(|| {
+                err(
+                    ".face",
+                    format!("missing: `{name}` is a box (`+x` .. `-z`)"),
+                )
+            })
+            .and_then(|f| face_of(f).map_err(|e| err(".face", e)))?;
+        let x7 = face_of(&g.x7).map_err(|e| err(".x7", e))?;
+        if x7.axis == face.axis {
+            return Err(err(
+                ".x7",
+                format!(
+                    "`{}` is across the face `{}`: x7 lies along the face",
+                    g.x7,
+                    face.key()
+                ),
+            ));
+        }
+        let thick = 2.0 * half[face.axis];
+        let depth = g.depth.unwrap_or(0.5 * thick.min(80.0));
+        if !(depth > 0.0 && depth <= thick) {
+            return Err(err(
+                ".depth",
+                format!("must be in (0, {thick}] mm (the box's size across the face), not {depth}"),
+            ));
+        }
+        if offset.abs() > half[x7.axis] {
+            return Err(err(
+                ".offset",
+                format!(
+                    "{offset} mm leaves the face (its half length along x7 is {} mm)",
+                    half[x7.axis]
+                ),
+            ));
+        }
+        let pinch = 3 - face.axis - x7.axis;
+        (
+            Grip::Box {
+                face,
+                x7,
+                depth,
+                offset,
+            },
+            2.0 * half[pinch],
+        )
+    } else {
+        return Err((
+            "object".into(),
+            format!("`{name}` is neither a cylinder nor a box: no grip holds it"),
+        ));
+    };
+    if let Err(e) = robot.hand.grip_theta_from_diameter(aperture) {
+        let what = match grip {
+            Grip::Cylinder { .. } => "diameter",
+            Grip::Box { .. } => "size across the pinch",
+        };
+        let why = match e {
+            robot_model::GripError::TooWide { max_aperture, .. } => format!(
+                "its {what} {aperture} mm is wider than the hand opens ({max_aperture:.1} mm)"
+            ),
+            robot_model::GripError::TooNarrow { min_aperture, .. } => format!(
+                "its {what} {aperture} mm is narrower than the hand closes ({min_aperture:.1} mm)"
+            ),
+            e => e.to_string(),
+        };
+        return Err((
+            "object".into(),
+            format!("movement `{movement}` cannot grasp object `{name}`: {why}"),
+        ));
+    }
+    Ok(grip)
+}
+
+/// A box face or axis direction: `+x`, `-x`, `+y`, `-y`, `+z`, `-z`.
+fn face_of(s: &str) -> Result<Face, String> {
+    let (sign, axis) = match s.as_bytes() {
+        [b'+', a] => (1.0, *a),
+        [b'-', a] => (-1.0, *a),
+        _ => (0.0, 0),
+    };
+    let axis = match axis {
+        b'x' => 0,
+        b'y' => 1,
+        b'z' => 2,
+        _ => return Err(format!("`{s}` is not one of +x, -x, +y, -y, +z, -z")),
+    };
+    if sign == 0.0 {
+        return Err(format!("`{s}` is not one of +x, -x, +y, -y, +z, -z"));
+    }
+    Ok(Face { axis, sign })
 }
 
 /// The roles of the hands (`roles = { lead, lead_weight, synchrony }`), symmetric without.

@@ -471,7 +471,11 @@ impl Planner<'_> {
         let theta_g0 = world.posture[slot(giver)];
         let theta9 = robot
             .hand
-            .grip_theta_from_diameter(obj.cylinder().map_or(0.0, |c| c.0))?;
+            .grip_theta_from_diameter(grip.aperture(&obj).ok_or_else(|| {
+                PlanError::NotGraspable {
+                    object: obj.name.clone(),
+                }
+            })?)?;
         let hand_g = [theta_g0[7], theta_g0[8], theta_g0[9], theta_g0[10]];
         let factor = move |arm: Arm| roles.factor(arm);
         let scene_now = scene_of(world);
