@@ -476,3 +476,51 @@ pub fn cylinder_above_plane(
     let az = axis[2].clamp(-1.0, 1.0);
     centre[2] - half_height * az.abs() - radius * (1.0 - az * az).max(0.0).sqrt() - height
 }
+
+/// The lowest point (least z) of a solid in W, exact: a cylinder's on the rim of its lower
+/// cap (across the axis downwards), a box's lowest corner, an ellipsoid's point whose normal
+/// points down (`c - M e_z / sqrt(e_z' M e_z)`, `M = R diag(a^2) R'`).
+pub fn lowest_point(s: &crate::PreparedSolid) -> [f64; 3] {
+    let r = &s.rotation;
+    let col = |j: usize| [r[0][j], r[1][j], r[2][j]];
+    match s.kind {
+        crate::SolidKind::Cylinder {
+            radius,
+            half_height,
+        } => {
+            let axis = col(2);
+            let sign = if axis[2] > 0.0 { -1.0 } else { 1.0 };
+            let down = [
+                -axis[0] * axis[2],
+                -axis[1] * axis[2],
+                -(1.0 - axis[2] * axis[2]),
+            ];
+            let dn = norm(down);
+            std::array::from_fn(|i| {
+                s.centre[i]
+                    + sign * half_height * axis[i]
+                    + if dn > 1e-12 {
+                        radius * down[i] / dn
+                    } else {
+                        0.0
+                    }
+            })
+        }
+        crate::SolidKind::Box { half } => std::array::from_fn(|i| {
+            s.centre[i]
+                + (0..3)
+                    .map(|j| {
+                        let sign = if r[2][j] > 0.0 { -1.0 } else { 1.0 };
+                        sign * half[j] * r[i][j]
+                    })
+                    .sum::<f64>()
+        }),
+        crate::SolidKind::Ellipsoid { semi_axes } => {
+            // M e_z = R diag(a^2) R' e_z, R' e_z = the third row of R.
+            let w: [f64; 3] = std::array::from_fn(|j| semi_axes[j] * semi_axes[j] * r[2][j]);
+            let m: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| r[i][j] * w[j]).sum());
+            let q = m[2].max(1e-300).sqrt();
+            std::array::from_fn(|i| s.centre[i] - m[i] / q)
+        }
+    }
+}

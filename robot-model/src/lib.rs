@@ -54,7 +54,7 @@ pub use geometry::{
     Ellipsoid, PreparedEllipsoid, Torso,
 };
 pub use hand::Hand;
-pub use object::{held_cylinder, CarriedObject};
+pub use object::{held_cylinder, CarriedObject, HeldShape};
 pub use robot::{Robot, AROS_TOML};
 pub use solid::{PreparedSolid, Solid, SolidKind};
 

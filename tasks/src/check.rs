@@ -44,11 +44,9 @@ use crate::kin::SPHERE_NAMES;
 use crate::plan::Plan;
 use crate::problems::{ContactSchedule, FIRST_FINGER_SPHERE};
 use crate::sequence::{HELD_TOGETHER, HELD_TOGETHER_AXIS};
-use robot_model::convex::{
-    clearance as convex_clearance, cylinder_above_plane, Ball, Convex, Shadow, TorsoSection,
-};
+use robot_model::convex::{clearance as convex_clearance, Ball, Convex, Shadow, TorsoSection};
 use robot_model::distance::point_ellipsoid;
-use robot_model::{held_cylinder, Arm, PreparedSolid, Robot, SolidKind, Torso, N_JOINTS};
+use robot_model::{Arm, PreparedSolid, Robot, Torso, N_JOINTS};
 use serde::Serialize;
 use std::fmt;
 
@@ -992,12 +990,7 @@ fn contact_object(
         _ => return None,
     };
     let palm = robot.arm(idle_arm).forward(idle).frames[7];
-    let (centre, axis, radius, half) = c.cylinder;
-    Some((
-        c.name.clone(),
-        held_cylinder(&palm, centre, axis, radius, half),
-        release,
-    ))
+    Some((c.name.clone(), c.placed(&palm), release))
 }
 
 /// A body that moves with an arm at a sample: one of its spheres, or the cylinder it holds.
@@ -1096,39 +1089,20 @@ fn solid_pair(body: &str, obstacle: &str, a: &dyn Convex, b: &dyn Convex) -> Pai
     }
 }
 
-/// The held cylinder's pair with the table top at `table` (exact, closed form).
+/// The height (mm) of a held object's lowest point above the plane `z = height`: negative
+/// below (its depth).
+pub fn held_above_plane(solid: &PreparedSolid, height: f64) -> f64 {
+    robot_model::convex::lowest_point(solid)[2] - height
+}
+
+/// The held object's pair with the table top at `table` (exact, closed form: its lowest
+/// point).
 fn held_table_pair(body: &str, solid: &PreparedSolid, table: f64) -> Pair {
-    let SolidKind::Cylinder {
-        radius,
-        half_height,
-    } = solid.kind
-    else {
-        unreachable!("a held object is a cylinder")
-    };
-    let r = &solid.rotation;
-    let axis = [r[0][2], r[1][2], r[2][2]];
-    let c = cylinder_above_plane(solid.centre, axis, radius, half_height, table);
-    // The lowest point: the lower end's rim, across the axis downwards.
-    let s = if axis[2] > 0.0 { -1.0 } else { 1.0 };
-    let down = [
-        -axis[0] * axis[2],
-        -axis[1] * axis[2],
-        -(1.0 - axis[2] * axis[2]),
-    ];
-    let dn = (down[0] * down[0] + down[1] * down[1] + down[2] * down[2]).sqrt();
-    let a: [f64; 3] = std::array::from_fn(|i| {
-        solid.centre[i]
-            + s * half_height * axis[i]
-            + if dn > 1e-12 {
-                radius * down[i] / dn
-            } else {
-                0.0
-            }
-    });
+    let a = robot_model::convex::lowest_point(solid);
     Pair {
         body: body.to_string(),
         obstacle: "table".into(),
-        clearance: c,
+        clearance: a[2] - table,
         a,
         b: [a[0], a[1], table],
     }
@@ -1362,10 +1336,9 @@ fn bodies<'c>(
         })
         .collect();
     if let Some(c) = carried {
-        let (centre, axis, radius, half) = c.cylinder;
         out.push(Body::Held {
             name: &c.name,
-            solid: held_cylinder(&pose.frames[7], centre, axis, radius, half),
+            solid: c.placed(&pose.frames[7]),
             table_only: !declared,
         });
         if !declared {
@@ -1507,10 +1480,18 @@ fn check_movement(
                     let qi = mov.idle_at(seg.t_start + tau * seg.td);
                     let fa = model.forward(&q).frames[7];
                     let fb = idle_model.forward(&qi).frames[7];
-                    let (ca, cb) = (fa.apply_f64(a.cylinder.0), fb.apply_f64(b.cylinder.0));
-                    let (aa, ab) = (fa.rotate_f64(a.cylinder.1), fb.rotate_f64(b.cylinder.1));
+                    let (ca, cb) = (fa.apply_f64(a.solid.centre), fb.apply_f64(b.solid.centre));
                     let d = (0..3).map(|i| (ca[i] - cb[i]).powi(2)).sum::<f64>().sqrt();
-                    let chord = (0..3).map(|i| (aa[i] - ab[i]).powi(2)).sum::<f64>().sqrt();
+                    // The axes that fix its orientation: a cylinder's axis, a box's z and x.
+                    let chord = a
+                        .orientation_axes()
+                        .iter()
+                        .zip(b.orientation_axes())
+                        .map(|(u, v)| {
+                            let (aa, ab) = (fa.rotate_f64(*u), fb.rotate_f64(v));
+                            (0..3).map(|i| (aa[i] - ab[i]).powi(2)).sum::<f64>().sqrt()
+                        })
+                        .fold(0.0, f64::max);
                     let (dt, at) = (HELD_TOGETHER + 1e-6, HELD_TOGETHER_AXIS + 1e-9);
                     if !(d <= dt) {
                         let what = format!(
@@ -1524,7 +1505,7 @@ fn check_movement(
                     if !(chord <= at) {
                         let deg = 2.0 * (chord / 2.0).min(1.0).asin().to_degrees();
                         let what = format!(
-                            "`{}`'s axis as the {} hand holds it is {deg:.3} deg from the {} hand's (tolerance 2 deg)",
+                            "`{}`'s orientation as the {} hand holds it is {deg:.3} deg from the {} hand's (tolerance 2 deg on each axis)",
                             a.name,
                             mov.arm.key(),
                             idle_arm.key()

@@ -42,6 +42,9 @@ pub struct TableRows {
     pub kin: Arc<ArmKin>,
     /// Height of the table top in W (mm).
     pub height: f64,
+    /// The height (mm) the held object's lowest point keeps above: the table top, or the top
+    /// of the support it rests on at the start ([`crate::problems::Obstacle::carried_rests`]).
+    pub held_floor: f64,
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
     /// The between-samples margin (mm), `[step][k]`; empty: none.
@@ -129,45 +132,43 @@ impl SphereRows for TableRows {
     fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, k: usize) -> S {
         let n = robot_model::N_SPHERES;
         let margin = self.margin + margin_at(&self.between, step, k);
-        if let Some(o) = self.kin.carried.as_ref().filter(|o| k >= n && o.count >= 2) {
-            // A held cylinder against the table: its lowest point (issue 11), from the outer
-            // sphere centres, which lie on its axis `2 half_span` apart; one row (the first
-            // sphere's), the others constant.
+        if let Some(o) = self
+            .kin
+            .carried
+            .as_ref()
+            .filter(|o| k >= n && o.has_lowest())
+        {
+            // A held object against the table (or the support it rests on): its lowest point
+            // (issue 11), read from its spheres' centres; one row (the first sphere's), the
+            // others constant.
             if k > n {
                 return S::cst(-1.0);
             }
-            let (a, b) = (p[n][2], p[n + o.count - 1][2]);
-            return held_table_row(a, b, o, margin, self.height);
+            return held_table_row(&p[n..n + o.count], o, margin, self.held_floor);
         }
         table_row(&p[k], self.kin.radii()[k] + margin, self.height)
     }
 }
 
-/// Smoothing of the held cylinder's table row (dimensionless, on the axis' z component): the
-/// row uses `sqrt(a_z^2 + e^2)` for `|a_z|` and `sqrt(1 - a_z^2 + e^2)` for `sqrt(1 - a_z^2)`,
-/// each at most `e` larger, so that the row is smooth where the axis is upright or level and
-/// puts the cylinder at most `(h + r) e` higher than it is (0.215 mm for the column of 340 by
-/// 90 mm): conservative. A choice of this project.
+/// Smoothing of the held object's table row (dimensionless, on the z components of its
+/// axes): the row uses `sqrt(a_z^2 + e^2)` for `|a_z|` (and, for a cylinder,
+/// `sqrt(1 - a_z^2 + e^2)` for `sqrt(1 - a_z^2)`), each at most `e` larger, so that the row is
+/// smooth where an axis is upright or level and takes the lowest point at most
+/// `e` [`robot_model::CarriedObject::lowest_slack`] lower than it is (0.215 mm for the column
+/// of 340 by 90 mm, 0.515 mm for the base of 500 x 500 x 30 mm): conservative. A choice of
+/// this project.
 pub const HELD_TABLE_SMOOTHING: f64 = 1e-3;
 
-/// The table row of a held cylinder (mm, `<= 0` clear) whose outer covering spheres' centres
-/// have the heights `za` and `zb`: its lowest point is `h |a_z| + r sqrt(1 - a_z^2)` below its
-/// centre (`(za + zb) / 2`), with `a_z = (zb - za) / (2 half_span)`, smoothed
-/// ([`HELD_TABLE_SMOOTHING`]).
+/// The table row of a held object (mm, `<= 0` clear) whose covering spheres' centres are `p`:
+/// its lowest point ([`robot_model::CarriedObject::lowest`], smoothed by
+/// [`HELD_TABLE_SMOOTHING`]) at least `margin` above `height`.
 pub fn held_table_row<S: Scalar>(
-    za: S,
-    zb: S,
+    p: &[Vec3<S>],
     o: &robot_model::CarriedObject,
     margin: f64,
     height: f64,
 ) -> S {
-    let e2 = HELD_TABLE_SMOOTHING * HELD_TABLE_SMOOTHING;
-    let az = (zb - za) * (0.5 / o.half_span);
-    let centre = (za + zb) * 0.5;
-    let low = centre
-        - (az * az + e2).sqrt() * o.half_height
-        - (-(az * az) + (1.0 + e2)).sqrt() * o.cylinder_radius;
-    -low + (height + margin)
+    -o.lowest(p, HELD_TABLE_SMOOTHING) + (height + margin)
 }
 
 impl SphereRows for ObstacleRows {
@@ -505,8 +506,8 @@ impl autodiff::BlockFn for HeldLowestPoint<'_> {
         });
         let p = self.kin.spheres(&q);
         let n = robot_model::N_SPHERES;
-        out[0] = match self.kin.carried.as_ref().filter(|o| o.count >= 2) {
-            Some(o) => -held_table_row(p[n][2], p[n + o.count - 1][2], o, 0.0, 0.0),
+        out[0] = match self.kin.carried.as_ref().filter(|o| o.has_lowest()) {
+            Some(o) => -held_table_row(&p[n..n + o.count], o, 0.0, 0.0),
             None => S::cst(f64::INFINITY),
         };
     }

@@ -129,8 +129,24 @@ pub struct CarriedOut {
     /// Sphere radius (mm).
     pub radius: f64,
     /// The object itself, the cylinder the spheres model, in frame 7 (issue 11): what `check`
-    /// measures a grasp or a release against.
-    pub cylinder: HeldCylinderOut,
+    /// measures a grasp or a release against. Absent for a box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cylinder: Option<HeldCylinderOut>,
+    /// The object itself when it is a box (issue 16), in frame 7.
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    pub held_box: Option<HeldBoxOut>,
+}
+
+/// A held box in the hand frame 7.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HeldBoxOut {
+    /// Its centre in frame 7 (mm).
+    pub centre: [f64; 3],
+    /// Its local x, y and z axes in frame 7 (unit, right-handed).
+    pub axes: [[f64; 3]; 3],
+    /// Its half extents along them (mm).
+    pub half: [f64; 3],
 }
 
 /// A held cylinder in the hand frame 7.

@@ -431,6 +431,37 @@ pub struct Obstacle {
     pub shape: Solid,
     /// The carried object's spheres are exempt against it (the support an object is placed on).
     pub exempt_carried: bool,
+    /// The carried object rests on it at the start (issue 16: the base lifted from its
+    /// stand): its spheres are exempt against it, and its lowest point keeps above the
+    /// obstacle's top instead (the table row's floor, [`held_floor`]), which keeps it clear
+    /// of the whole obstacle.
+    pub carried_rests: bool,
+}
+
+impl Obstacle {
+    /// Whether the carried object's spheres are exempt against it.
+    pub fn carried_exempt(&self) -> bool {
+        self.exempt_carried || self.carried_rests
+    }
+}
+
+/// The highest point of a solid (mm): exact for a box, an upper bound (its bounding box's) for
+/// a cylinder or an ellipsoid that is not upright.
+pub fn solid_top(s: &Solid) -> f64 {
+    let r = s.rotation();
+    let h = s.kind.half_extents();
+    s.centre[2] + (0..3).map(|j| r[2][j].abs() * h[j]).sum::<f64>()
+}
+
+/// The height above which the carried object's lowest point keeps ([`TableRows::held_floor`]):
+/// the table top, or the top of the obstacle it rests on at the start.
+pub fn held_floor(robot: &Robot, setting: &ArmSetting) -> f64 {
+    setting
+        .obstacles
+        .iter()
+        .filter(|o| o.carried_rests)
+        .map(|o| solid_top(&o.shape))
+        .fold(robot.table_height, f64::max)
 }
 
 /// The other arm, at rest during this arm's movement.
@@ -530,7 +561,7 @@ fn add_collisions(
         let exempt = setting
             .obstacles
             .iter()
-            .map(|o| (0..ns).map(|k| o.exempt_carried && k >= n15).collect())
+            .map(|o| (0..ns).map(|k| o.carried_exempt() && k >= n15).collect())
             .collect();
         let (rows, obstacle_pairs) = match pairs {
             None => (
@@ -607,6 +638,7 @@ fn add_collisions(
         table: TableRows {
             kin: kin.clone(),
             height: robot.table_height,
+            held_floor: held_floor(robot, setting),
             margin,
             between: between.table.clone(),
         },
@@ -828,7 +860,7 @@ pub fn screen_pairs(
         for (l, o) in setting.obstacles.iter().enumerate() {
             let reach = o.shape.kind.bounding_radius();
             for (k, c) in p.iter().enumerate() {
-                if o.exempt_carried && k >= n15 {
+                if o.carried_exempt() && k >= n15 {
                     continue;
                 }
                 let gap = dist(c, &o.shape.centre) - reach - radii[k] - settings.obstacle_clearance;
@@ -1037,12 +1069,12 @@ pub fn add_bounce_arm_with(
     Ok((theta, kin))
 }
 
-/// A held cylinder whose lowest point is closer than this to the table at the start stands on
-/// it (mm).
-const STANDING: f64 = 1e-3;
+/// A held object whose lowest point is closer than this to the table (or a support's top) at
+/// the start stands on it (mm).
+pub const STANDING: f64 = 1e-3;
 
-/// The family `lift_off` ([`LiftOffRows`]) when the held cylinder stands on the table at the
-/// start posture.
+/// The family `lift_off` ([`LiftOffRows`]) when the held object stands on the table, or on
+/// the support it rests on ([`held_floor`]), at the start posture.
 fn add_lift_off(
     m: &mut Model,
     robot: &Robot,
@@ -1050,7 +1082,7 @@ fn add_lift_off(
     setting: &ArmSetting,
     x: Sel,
 ) -> Result<(), PlanError> {
-    if setting.carried.as_ref().is_none_or(|o| o.count < 2) {
+    if setting.carried.as_ref().is_none_or(|o| !o.has_lowest()) {
         return Ok(());
     }
     let q0 = setting.theta0;
@@ -1059,13 +1091,10 @@ fn add_lift_off(
     let n = x0.len();
     let (mut low, mut grad) = ([0.0], vec![0.0; n]);
     autodiff::jacobian(&f, &x0, &mut low, &mut grad);
-    // The smoothed row puts the cylinder at most HELD_TABLE_SMOOTHING (h + r) lower.
+    // The smoothed row puts the object at most HELD_TABLE_SMOOTHING times its slack lower.
     let slack = crate::families::HELD_TABLE_SMOOTHING
-        * setting
-            .carried
-            .as_ref()
-            .map_or(0.0, |o| o.half_height + o.cylinder_radius);
-    if low[0] - robot.table_height >= STANDING + slack {
+        * setting.carried.as_ref().map_or(0.0, |o| o.lowest_slack());
+    if low[0] - held_floor(robot, setting) >= STANDING + slack {
         return Ok(());
     }
     m.constraints(
@@ -1543,9 +1572,10 @@ pub fn sample_margins(
         see("torso", k, w);
         put(&mut need.torso, k, &mut col);
         // The table: a half-space; the bound is how far the distance itself bends below its
-        // chord (the sphere's z, or a held cylinder's lowest point: `held_table_row`, whose
+        // chord (the sphere's z, or a held object's lowest point: `held_table_row`, whose
         // other spheres' rows are constants).
-        let held = kin.carried.as_ref().filter(|o| k >= n15 && o.count >= 2);
+        let held = kin.carried.as_ref().filter(|o| k >= n15 && o.has_lowest());
+        let floor = held_floor(robot, setting);
         if held.is_some() && k > n15 {
             continue;
         }
@@ -1553,14 +1583,7 @@ pub fn sample_margins(
             Some(o) => (
                 // The exact lowest point (the row's smoothing only adds to it).
                 p.iter()
-                    .map(|c| {
-                        let (za, zb) = (c[n15][2], c[n15 + o.count - 1][2]);
-                        let az = ((zb - za) * (0.5 / o.half_span)).clamp(-1.0, 1.0);
-                        let low = 0.5 * (za + zb)
-                            - az.abs() * o.half_height
-                            - (1.0 - az * az).sqrt() * o.cylinder_radius;
-                        low - robot.table_height
-                    })
+                    .map(|c| o.lowest(&c[n15..n15 + o.count], 0.0) - floor)
                     .collect(),
                 0.0,
             ),
@@ -1590,7 +1613,7 @@ pub fn sample_margins(
         let solid = o.shape.prepared();
         let round = rolling_radius(&o.shape.kind);
         for k in 0..ns {
-            if o.exempt_carried && k >= n15 {
+            if o.carried_exempt() && k >= n15 {
                 continue;
             }
             let reach = radii[k] + settings.obstacle_clearance;

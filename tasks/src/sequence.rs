@@ -3,9 +3,9 @@
 //! their hands, so that the scene changes along the sequence.
 
 use crate::plan::{
-    CarriedOut, EvaluationsOut, FamilyOut, HeldCylinderOut, IncompleteOut, MovementOut, ObjectOut,
-    Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut, WorkingSetOut,
-    SCHEMA,
+    CarriedOut, EvaluationsOut, FamilyOut, HeldBoxOut, HeldCylinderOut, IncompleteOut, MovementOut,
+    ObjectOut, Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut,
+    WorkingSetOut, SCHEMA,
 };
 use crate::problems::{
     bounce_posture_with, final_posture, sample_margins, screen_pairs, ArmSetting, BetweenSamples,
@@ -17,7 +17,7 @@ use crate::trajectory::sample_postures;
 use crate::PlanError;
 use backends::{Solver, Start};
 use nlp_core::Problem;
-use robot_model::{Arm, CarriedObject, Frame, N_JOINTS};
+use robot_model::{Arm, CarriedObject, Frame, HeldShape, N_JOINTS};
 
 mod both;
 pub use both::{HELD_TOGETHER, HELD_TOGETHER_AXIS};
@@ -110,11 +110,26 @@ fn carried_out(name: &str, h: &Hold) -> CarriedOut {
         arm: h.arm.key().to_string(),
         local_centres: h.spheres.local_centres(),
         radius: h.spheres.radius,
-        cylinder: HeldCylinderOut {
-            centre: h.spheres.centre,
-            axis: h.spheres.axis,
-            radius: h.spheres.cylinder_radius,
-            half_height: h.spheres.half_height,
+        cylinder: match h.spheres.shape {
+            HeldShape::Cylinder {
+                radius,
+                half_height,
+                ..
+            } => Some(HeldCylinderOut {
+                centre: h.spheres.centre,
+                axis: h.spheres.axis,
+                radius,
+                half_height,
+            }),
+            HeldShape::Box { .. } => None,
+        },
+        held_box: match h.spheres.shape {
+            HeldShape::Box { half, .. } => Some(HeldBoxOut {
+                centre: h.spheres.centre,
+                axes: h.spheres.local_axes(),
+                half,
+            }),
+            HeldShape::Cylinder { .. } => None,
         },
     }
 }
@@ -627,6 +642,13 @@ impl Planner<'_> {
         costs: &[crate::costs::CostUse],
     ) -> ArmSetting {
         let robot = &self.sc.robot;
+        // What the moving arm holds, where it is now: an object it rests on is its support.
+        let held_now = world.held_by(arm).into_iter().find_map(|i| {
+            world.hold(i, arm).map(|h| {
+                let f7 = robot.arm(arm).forward(&world.posture[slot(arm)]).frames[7];
+                h.spheres.solid(&f7)
+            })
+        });
         let obstacles = world
             .objects
             .iter()
@@ -636,6 +658,9 @@ impl Planner<'_> {
                 name: o.object.name.clone(),
                 shape: o.object.shape.clone(),
                 exempt_carried: false,
+                carried_rests: held_now
+                    .as_ref()
+                    .is_some_and(|h| rests_on(h, &o.object.shape)),
             })
             .collect();
         let idle = other(arm);
@@ -722,6 +747,19 @@ impl Planner<'_> {
             }
         }
     }
+}
+
+/// Whether the held object `held` (in W) rests on `support`: its lowest point is at the
+/// support's top, within [`crate::problems::STANDING`], and the two touch (issue 16: the base
+/// on its stand).
+fn rests_on(held: &robot_model::PreparedSolid, support: &robot_model::Solid) -> bool {
+    let low = robot_model::convex::lowest_point(held)[2];
+    let top = crate::problems::solid_top(support);
+    (low - top).abs() <= crate::problems::STANDING
+        && robot_model::convex::clearance(held, &support.prepared())
+            .clearance
+            .abs()
+            <= crate::problems::STANDING
 }
 
 /// One round of the fixed point between samples (issue 11, section 3) after an answer whose
@@ -1066,19 +1104,11 @@ impl Planner<'_> {
                 .map(|o| (o.object.name.clone(), o.object.shape.clone()))
                 .collect();
             let (torso, table) = (&robot.torso, robot.table_height);
-            // What the arm holds against the table: its cylinder's lowest point (exact).
+            // What the arm holds against the table: its lowest point (exact).
             let frame7 = robot.arm(arm).forward(&world.posture[slot(arm)]).frames[7];
             for i in world.held_by(arm) {
                 if let Some(h) = world.hold(i, arm) {
-                    let s = h.spheres.solid(&frame7);
-                    let r = &s.rotation;
-                    let c = robot_model::convex::cylinder_above_plane(
-                        s.centre,
-                        [r[0][2], r[1][2], r[2][2]],
-                        h.spheres.cylinder_radius,
-                        h.spheres.half_height,
-                        table,
-                    );
+                    let c = crate::check::held_above_plane(&h.spheres.solid(&frame7), table);
                     if c < -crate::check::PENETRATION_TOLERANCE {
                         return Err(PlanError::RestCollision {
                             movement: index,

@@ -48,6 +48,7 @@ pub fn movement1(robot: &Robot) -> Result<(ArmSetting, PoseTarget, Solid), PlanE
                 name: name.to_string(),
                 shape: e,
                 exempt_carried: false,
+                carried_rests: false,
             });
         }
     }

@@ -410,40 +410,14 @@ fn columns(r: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|j| rd([r[0][j], r[1][j], r[2][j]]))
 }
 
-fn norm(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-/// The pose of a held object in frame 7: the mean of its sphere centres, its axis along the
-/// line of the centres (z7 for a single sphere).
+/// The pose of a held object in frame 7: its declared solid's centre and axes (the plan's
+/// `carried.cylinder` or `carried.box`).
 fn held_local(c: &Carried) -> ([f64; 3], [[f64; 3]; 3]) {
-    let n = c.local.len().max(1) as f64;
-    let centre: [f64; 3] = std::array::from_fn(|i| c.local.iter().map(|p| p[i]).sum::<f64>() / n);
-    let mut z = match (c.local.first(), c.local.last()) {
-        (Some(a), Some(b)) if norm(sub(*b, *a)) > 1e-9 => sub(*b, *a),
-        _ => [0.0, 0.0, 1.0],
-    };
-    let l = norm(z);
-    z = z.map(|v| v / l);
-    let e = if z[0].abs() < 0.9 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    let d = e[0] * z[0] + e[1] * z[1] + e[2] * z[2];
-    let mut x = [e[0] - d * z[0], e[1] - d * z[1], e[2] - d * z[2]];
-    let lx = norm(x);
-    x = x.map(|v| v / lx);
-    let y = [
-        z[1] * x[2] - z[2] * x[1],
-        z[2] * x[0] - z[0] * x[2],
-        z[0] * x[1] - z[1] * x[0],
-    ];
-    (centre, [x, y, z])
+    let r = &c.solid.rotation;
+    (
+        c.solid.centre,
+        std::array::from_fn(|j| [r[0][j], r[1][j], r[2][j]]),
+    )
 }
 
 fn held_view(object: usize, arm: Arm, f7: &Frame<f64>, c: &Carried) -> HeldView {
@@ -558,12 +532,16 @@ pub fn view_data(
     for mov in &movs {
         for c in mov.carried.iter().chain(mov.idle_carried.iter()) {
             let k = *index.entry(c.name.clone()).or_insert_with(|| {
-                // Held throughout the plan: its cylinder as the plan records it (`cylinder`).
-                let half = c.cylinder.3;
+                // Held throughout the plan: its solid as the plan records it (`cylinder`,
+                // `box`).
+                let (shape, semi_axes) = match c.solid.kind {
+                    robot_model::SolidKind::Box { half } => (ShapeKind::Box, half),
+                    kind => (ShapeKind::Cylinder, kind.half_extents()),
+                };
                 objects.push(ObjectView {
                     name: c.name.clone(),
-                    shape: ShapeKind::Cylinder,
-                    semi_axes: [c.cylinder.2, c.cylinder.2, half],
+                    shape,
+                    semi_axes,
                     colour: colour_of(&c.name, objects.len()),
                     spheres: 0,
                     sphere_radius: 0.0,

@@ -214,7 +214,10 @@ fn both_hands_carry_the_column_together() {
     let taus: Vec<f64> = (0..=n).map(|i| i as f64 / n as f64).collect();
     let along = |seg: &tasks::plan::SegmentOut| along(seg, &taus);
     let (qr, ql) = (along(a), along(b));
-    let (cr, cl) = (held_r.cylinder.centre, held_l.cylinder.centre);
+    let (cr, cl) = (
+        held_r.cylinder.as_ref().unwrap().centre,
+        held_l.cylinder.as_ref().unwrap().centre,
+    );
     let mut worst: f64 = 0.0;
     for (x, y) in qr.iter().zip(&ql) {
         let (fr, fl) = (

@@ -228,11 +228,13 @@ mod held_column_between_the_old_spheres {
         CarriedObject {
             centre,
             axis: [1.0, 0.0, 0.0],
-            half_span: 125.0,
             radius: 45.0,
             count: 5,
-            cylinder_radius: 45.0,
-            half_height: 170.0,
+            shape: robot_model::HeldShape::Cylinder {
+                radius: 45.0,
+                half_height: 170.0,
+                half_span: 125.0,
+            },
         }
     }
 
@@ -267,6 +269,7 @@ mod held_column_between_the_old_spheres {
             table: TableRows {
                 kin: kin.clone(),
                 height: robot.table_height,
+                held_floor: robot.table_height,
                 margin: 0.0,
                 between: vec![],
             },
@@ -322,12 +325,13 @@ mod held_column_between_the_old_spheres {
             arm: "right".into(),
             local_centres: old.local_centres(),
             radius: old.radius,
-            cylinder: HeldCylinderOut {
+            cylinder: Some(HeldCylinderOut {
                 centre: LOCAL,
                 axis: old.axis,
                 radius: 45.0,
                 half_height: 170.0,
-            },
+            }),
+            held_box: None,
         });
         // The former check measured these spheres: all clear of the ball by more than 7 mm.
         let f7 = robot.arm(Arm::Right).forward(&robot.right.home()).frames[7];

@@ -63,12 +63,13 @@ fn plan() -> Plan {
                     .map(|i| [-125.0 + 62.5 * i as f64, 0.0, 120.0])
                     .collect(),
                 radius: 45.0,
-                cylinder: tasks::plan::HeldCylinderOut {
+                cylinder: Some(tasks::plan::HeldCylinderOut {
                     centre: [0.0, 0.0, 120.0],
                     axis: [1.0, 0.0, 0.0],
                     radius: 45.0,
                     half_height: 170.0,
-                },
+                }),
+                held_box: None,
             }),
             idle_carried: None,
             idle_posture: robot.arm(Arm::Right).home().to_vec(),

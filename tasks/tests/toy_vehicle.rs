@@ -340,6 +340,7 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
         name: "probe".into(),
         shape: column.clone(),
         exempt_carried: false,
+        carried_rests: false,
     });
     let settings = tasks::problems::PlannerSettings::default();
     let row = |setting: &tasks::problems::ArmSetting| {
@@ -490,7 +491,7 @@ fn check_measures_the_held_column_itself_and_the_planner_covers_it() {
     // radius, and each movement's clearance against them is at most the cylinder's.
     let c = plan.movements[1].carried.as_ref().unwrap();
     assert_eq!(c.local_centres.len(), 4);
-    assert!(c.radius > c.cylinder.radius);
+    assert!(c.radius > c.cylinder.as_ref().unwrap().radius);
     for mv in &report.movements {
         let (a, b) = (
             mv.min_clearance.as_ref().unwrap(),

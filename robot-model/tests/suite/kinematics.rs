@@ -226,7 +226,10 @@ fn carried_column_spheres_follow_the_hand() {
     // 3 give 27.3 mm beside the side, 5 give 22.4 mm beyond a cap).
     assert_eq!(column.count, 4);
     assert!((column.radius - 45f64.hypot(42.5)).abs() < 1e-12);
-    assert_eq!(column.cylinder_radius, 45.0);
+    assert!(matches!(
+        column.shape,
+        robot_model::HeldShape::Cylinder { radius, .. } if radius == 45.0
+    ));
     let pose = right.forward(&right.home());
     let c = column.sphere_centres(&pose.frames[7]);
     assert_eq!(c.len(), 4);
@@ -268,6 +271,109 @@ fn carried_column_spheres_follow_the_hand() {
     assert!(CarriedObject::cylinder(90.0, 340.0, 0, [0.0; 3], [1.0, 0.0, 0.0]).is_err());
     assert!(CarriedObject::cylinder(-1.0, 340.0, 5, [0.0; 3], [1.0, 0.0, 0.0]).is_err());
     assert!(CarriedObject::cylinder(90.0, 340.0, 5, [0.0; 3], [0.0; 3]).is_err());
+}
+
+/// A held box (issue 16): its grid of spheres contains it, no point of the spheres is farther
+/// from it than the largest excess, and its lowest point read back from the spheres' centres
+/// is the exact one (against the lowest of its 8 corners) at many hand poses.
+#[test]
+fn carried_box_spheres_contain_it_and_give_its_lowest_point() {
+    use robot_model::CarriedObject;
+    let robot = Robot::aros();
+    let right = robot.arm(Arm::Right);
+    // The toy vehicle's base (500 x 500 x 30 mm), its z along z7 and x along x7, and a nut.
+    for (half, axis, x_axis) in [
+        ([250.0, 250.0, 15.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
+        ([50.0, 43.5, 20.0], [0.3, 0.2, 0.9], [1.0, 0.0, 0.0]),
+    ] {
+        let held =
+            CarriedObject::box_covering(half, 16, [0.0, -240.0, 100.0], axis, x_axis).unwrap();
+        assert!(held.count <= 16 && held.has_lowest());
+        let e = held.largest_excess();
+        let local = held.local_solid();
+        // Containment: a grid over the box (faces included) is inside the spheres.
+        let c = held.local_centres();
+        let steps = 12;
+        for i in 0..=steps {
+            for j in 0..=steps {
+                for k in 0..=steps {
+                    let f = |n: usize, a: usize| half[a] * (2.0 * n as f64 / steps as f64 - 1.0);
+                    let l = [f(i, 0), f(j, 1), f(k, 2)];
+                    let r = &local.rotation;
+                    let p: [f64; 3] = std::array::from_fn(|m| {
+                        local.centre[m] + r[m][0] * l[0] + r[m][1] * l[1] + r[m][2] * l[2]
+                    });
+                    assert!(c.iter().any(|q| max_diff_norm(*q, p) <= held.radius + 1e-9));
+                }
+            }
+        }
+        // No point of the spheres is farther than the excess: their outermost points along
+        // many directions.
+        for q in &c {
+            for t in 0..50 {
+                let a = t as f64 * 0.7;
+                let dir = [
+                    a.cos() * (1.3 * a).sin(),
+                    a.sin() * (1.3 * a).sin(),
+                    (1.3 * a).cos(),
+                ];
+                let p: [f64; 3] = std::array::from_fn(|k| q[k] + held.radius * dir[k]);
+                assert!(local.signed_distance(p) <= e + 1e-9);
+            }
+        }
+        // The lowest point from the spheres, against the corners, at postures along a sweep.
+        for s in 0..20 {
+            let mut q = right.home();
+            for (j, v) in q.iter_mut().enumerate().take(7) {
+                *v += 0.15 * ((s * (j + 1)) as f64).sin();
+            }
+            let f7 = right.forward(&q).frames[7];
+            let w = held.solid(&f7);
+            let lowest_corner = (0..8)
+                .map(|m| {
+                    let sg = |b: usize| if m >> b & 1 == 1 { 1.0 } else { -1.0 };
+                    w.centre[2]
+                        + (0..3)
+                            .map(|a| sg(a) * half[a] * w.rotation[2][a])
+                            .sum::<f64>()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let p = held.sphere_centres(&f7);
+            let exact = held.lowest(&p, 0.0);
+            assert!(
+                (exact - lowest_corner).abs() < 1e-9,
+                "{exact} {lowest_corner}"
+            );
+            assert!((robot_model::convex::lowest_point(&w)[2] - lowest_corner).abs() < 1e-9);
+            // Smoothed: never above the exact lowest point, at most e * slack below it.
+            let smooth = held.lowest(&p, 1e-3);
+            assert!(smooth <= exact + 1e-12 && smooth >= exact - 1e-3 * held.lowest_slack());
+        }
+    }
+    assert!(CarriedObject::boxed(
+        [1.0, 1.0, 0.0],
+        [1, 1, 1],
+        [0.0; 3],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0]
+    )
+    .is_err());
+    assert!(CarriedObject::boxed(
+        [1.0; 3],
+        [1, 0, 1],
+        [0.0; 3],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0]
+    )
+    .is_err());
+    assert!(CarriedObject::boxed(
+        [1.0; 3],
+        [1, 1, 1],
+        [0.0; 3],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 2.0]
+    )
+    .is_err());
 }
 
 fn max_diff_norm(a: [f64; 3], b: [f64; 3]) -> f64 {

@@ -3,7 +3,7 @@
 
 use crate::plan::{CarriedOut, MovementOut, Plan, SegmentOut};
 use crate::trajectory::{bounce, direct, joint_at};
-use robot_model::{Arm, Solid, SolidKind, N_JOINTS};
+use robot_model::{Arm, PreparedSolid, Solid, SolidKind, N_JOINTS};
 
 /// A plan that cannot be checked: the field at fault and what is wrong with it, e.g.
 /// `movements[2].segments[0].thetaf has 9 values, expected 11`.
@@ -136,8 +136,34 @@ pub(crate) struct Carried {
     pub name: String,
     pub local: Vec<[f64; 3]>,
     pub radius: f64,
-    /// The cylinder in frame 7: centre, unit axis, radius, half-height.
-    pub cylinder: ([f64; 3], [f64; 3], f64, f64),
+    /// The object itself in frame 7 (a cylinder or a box).
+    pub solid: PreparedSolid,
+}
+
+impl Carried {
+    /// The object in W where the hand frame 7 is `palm`.
+    pub fn placed(&self, palm: &robot_model::Frame<f64>) -> PreparedSolid {
+        let l = &self.solid;
+        let cols: [[f64; 3]; 3] = std::array::from_fn(|j| {
+            palm.rotate_f64([l.rotation[0][j], l.rotation[1][j], l.rotation[2][j]])
+        });
+        PreparedSolid {
+            kind: l.kind,
+            centre: palm.apply_f64(l.centre),
+            rotation: std::array::from_fn(|i| [cols[0][i], cols[1][i], cols[2][i]]),
+        }
+    }
+
+    /// The axes that fix the object's orientation in frame 7: a cylinder's axis, a box's z and
+    /// x axes.
+    pub fn orientation_axes(&self) -> Vec<[f64; 3]> {
+        let r = &self.solid.rotation;
+        let col = |j: usize| [r[0][j], r[1][j], r[2][j]];
+        match self.solid.kind {
+            SolidKind::Box { .. } => vec![col(2), col(0)],
+            _ => vec![col(2)],
+        }
+    }
 }
 
 fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, MalformedPlan> {
@@ -158,32 +184,67 @@ fn parse_carried(f: &str, c: &CarriedOut, arm: &str) -> Result<Carried, Malforme
     for (i, p) in c.local_centres.iter().enumerate() {
         local.push(finite3(&format!("{f}.local_centres[{i}]"), *p)?);
     }
-    let g = format!("{f}.cylinder");
-    let centre = finite3(&format!("{g}.centre"), c.cylinder.centre)?;
-    let axis = finite3(&format!("{g}.axis"), c.cylinder.axis)?;
-    let len = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
-    if !((len - 1.0).abs() <= 1e-9) {
-        return Err(bad(
-            format!("{g}.axis"),
-            format!("has length {len}, expected 1"),
-        ));
-    }
-    for (field, v) in [
-        ("radius", c.cylinder.radius),
-        ("half_height", c.cylinder.half_height),
-    ] {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(bad(
-                format!("{g}.{field}"),
-                format!("is {v}, expected a positive length"),
-            ));
+    let unit = |g: &str, v: [f64; 3]| -> Result<[f64; 3], MalformedPlan> {
+        let v = finite3(g, v)?;
+        let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if !((len - 1.0).abs() <= 1e-9) {
+            return Err(bad(g, format!("has length {len}, expected 1")));
         }
-    }
+        Ok(v)
+    };
+    let positive = |g: &str, v: f64| -> Result<f64, MalformedPlan> {
+        if v > 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(bad(g, format!("is {v}, expected a positive length")))
+        }
+    };
+    let solid = match (&c.cylinder, &c.held_box) {
+        (Some(cyl), None) => {
+            let g = format!("{f}.cylinder");
+            let centre = finite3(&format!("{g}.centre"), cyl.centre)?;
+            let axis = unit(&format!("{g}.axis"), cyl.axis)?;
+            let radius = positive(&format!("{g}.radius"), cyl.radius)?;
+            let half_height = positive(&format!("{g}.half_height"), cyl.half_height)?;
+            robot_model::CarriedObject::cylinder(2.0 * radius, 2.0 * half_height, 1, centre, axis)
+                .map_err(|e| bad(g, e.to_string()))?
+                .local_solid()
+        }
+        (None, Some(bx)) => {
+            let g = format!("{f}.box");
+            let centre = finite3(&format!("{g}.centre"), bx.centre)?;
+            let axes: Vec<[f64; 3]> = (0..3)
+                .map(|j| unit(&format!("{g}.axes[{j}]"), bx.axes[j]))
+                .collect::<Result<_, _>>()?;
+            let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+            let z = robot_model::frame::cross(axes[0], axes[1]);
+            if dot(axes[0], axes[1]).abs() > 1e-9 || dot(z, axes[2]) < 1.0 - 1e-9 {
+                return Err(bad(
+                    format!("{g}.axes"),
+                    "are not a right-handed orthonormal frame".to_string(),
+                ));
+            }
+            for j in 0..3 {
+                positive(&format!("{g}.half[{j}]"), bx.half[j])?;
+            }
+            PreparedSolid {
+                kind: SolidKind::Box { half: bx.half },
+                centre,
+                rotation: std::array::from_fn(|i| [axes[0][i], axes[1][i], axes[2][i]]),
+            }
+        }
+        _ => {
+            return Err(bad(
+                f,
+                "needs one of `cylinder` and `box` (the held object itself)".to_string(),
+            ))
+        }
+    };
     Ok(Carried {
         name: c.object.clone(),
         local,
         radius,
-        cylinder: (centre, axis, c.cylinder.radius, c.cylinder.half_height),
+        solid,
     })
 }
 

@@ -497,21 +497,13 @@ impl Planner<'_> {
             });
         }
         let (thetaf, row_a) = self.joint_final(&format!("P{index}a"), &parts)?;
-        // The cylinder in the giver's hand: in its frame 7 (for the rows), and where it is at
-        // the end (for the receiver's contact clearances).
-        let c = &hold.spheres;
-        let identity = robot_model::Frame::from_rows(&[
-            [1.0, 0.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, 0.0],
-        ]);
-        let local_cylinder =
-            robot_model::held_cylinder(&identity, c.centre, c.axis, c.radius, c.half_height);
+        // The object in the giver's hand: in its frame 7 (for the rows), and where it is at the
+        // end (for the receiver's contact clearances).
+        let local_cylinder = hold.spheres.local_solid();
         let gi = if giver == Arm::Right { 0 } else { 1 };
         let ri = 1 - gi;
         let end_frame = robot.arm(giver).forward(&thetaf[gi]).frames[7];
-        let world_cylinder =
-            robot_model::held_cylinder(&end_frame, c.centre, c.axis, c.radius, c.half_height);
+        let world_cylinder = hold.spheres.solid(&end_frame);
         let schedule = TargetClearance::grasp(obj.shape.clone(), settings).schedule;
         let rmodel = robot.arm(receiver);
         let contact: Vec<f64> = rmodel
