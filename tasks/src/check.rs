@@ -1592,9 +1592,24 @@ fn check_movement(
                 .map(|i| (g[i] - tg.x_tar[i]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            let c = (0..3).map(|i| f7.x[i] * tg.z_tar[i]).sum::<f64>();
-            let xn = (0..3).map(|i| f7.x[i] * f7.x[i]).sum::<f64>().sqrt();
-            let a = (c / xn).clamp(-1.0, 1.0).acos().to_degrees();
+            let angle = |v: &[f64; 3], u: &[f64; 3]| {
+                let c = (0..3).map(|i| v[i] * u[i]).sum::<f64>();
+                let n = (0..3).map(|i| v[i] * v[i]).sum::<f64>().sqrt();
+                (c / n).clamp(-1.0, 1.0).acos().to_degrees()
+            };
+            let a = angle(&f7.x, &tg.z_tar);
+            // A box's pinch fixes z7 too (issue 16).
+            if let Some(ap) = &tg.approach {
+                let b = angle(&f7.z, ap);
+                ori_err = Some(ori_err.map_or(b, |p| p.max(b)));
+                if b.is_nan() || b > ORIENTATION_TOLERANCE_DEG {
+                    let what = format!(
+                        "segment {} z7 off the grip's approach (tolerance {ORIENTATION_TOLERANCE_DEG} deg)",
+                        s + 1
+                    );
+                    rec.record(t, ViolationKind::TargetOrientation, what, b);
+                }
+            }
             pos_err = Some(pos_err.map_or(e, |p| p.max(e)));
             ori_err = Some(ori_err.map_or(a, |p| p.max(a)));
             if e.is_nan() || e > POSITION_TOLERANCE {

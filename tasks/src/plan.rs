@@ -173,6 +173,9 @@ pub struct TargetOut {
     pub z_tar: [f64; 3],
     /// d_HO (mm).
     pub d_ho: f64,
+    /// The direction of z7 where the grip fixes it (a box's pinch, issue 16).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<[f64; 3]>,
 }
 
 /// One segment of a movement.

@@ -174,14 +174,21 @@ pub const MEMORY_BOUND: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 /// table, every object and each sphere of the idle arm and of what it holds; plus the joints
 /// (9) and the target clearance (one row per sphere of the arm).
 pub fn bounce_rows_bound(n_t: usize, objects: usize) -> usize {
-    let spheres = robot_model::N_SPHERES + crate::expr::MAX_OBJECT_SPHERES;
+    bounce_rows_bound_with(n_t, objects, crate::expr::MAX_OBJECT_SPHERES)
+}
+
+/// [`bounce_rows_bound`] where a held object has up to `carried` spheres (a box's covering
+/// has up to [`crate::sequence::BOX_SPHERES`]).
+pub fn bounce_rows_bound_with(n_t: usize, objects: usize, carried: usize) -> usize {
+    let spheres = robot_model::N_SPHERES + carried;
     n_t * (spheres * (2 + objects + spheres) + 9 + robot_model::N_SPHERES)
 }
 
-/// The memory (bytes) the planner is estimated to need for `n_t` steps and `objects` objects:
-/// [`BYTES_BASE`] + [`BYTES_PER_ROW`] per row of [`bounce_rows_bound`].
-pub fn memory_estimate(n_t: usize, objects: usize) -> f64 {
-    BYTES_BASE + BYTES_PER_ROW * bounce_rows_bound(n_t, objects) as f64
+/// The memory (bytes) the planner is estimated to need for `n_t` steps and `objects` objects,
+/// a held object having up to `carried` spheres: [`BYTES_BASE`] + [`BYTES_PER_ROW`] per row of
+/// [`bounce_rows_bound_with`].
+pub fn memory_estimate(n_t: usize, objects: usize, carried: usize) -> f64 {
+    BYTES_BASE + BYTES_PER_ROW * bounce_rows_bound_with(n_t, objects, carried) as f64
 }
 
 impl PlannerSettings {
@@ -683,6 +690,125 @@ fn add_costs(
         dt: settings.timing.td / settings.n_t as f64,
     };
     add_terms(m, &setting.costs, &ctx)
+}
+
+/// Whether the hand at the start posture is turned far (more than 60 degrees) from `target`'s
+/// orientation: x7 from `z_tar`, or z7 from the approach a box's pinch fixes. From there the
+/// equality pose rows are degenerate to first order (at 90 degrees no step turns x7 towards
+/// `z_tar` in their linearization, and the SQP stops at its first step), so the planner
+/// solves the relaxation with the squared rows, whose gradients do not vanish there, and the
+/// problem itself from its answer (issue 16: a box's side pinch, x7 level where the home
+/// posture holds it upright). A choice of this project.
+pub fn orientation_far(setting: &ArmSetting, target: &PoseTarget) -> bool {
+    let f7 = setting.arm.forward(&setting.theta0).frames[7];
+    let cos = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    cos(f7.x, target.z_tar) < 0.5 || target.approach.is_some_and(|a| cos(f7.z, a) < 0.5)
+}
+
+/// The largest turn (radians) between two targets of [`turn_in_steps`]: 30 degrees, a third of
+/// the right angle at which the equality pose rows lose rank. A choice of this project.
+pub const TURN_STEP: f64 = std::f64::consts::PI / 6.0;
+
+/// Targets that lead the hand from its pose at the start posture to `target` in turns of at
+/// most [`TURN_STEP`] (the grasp point moved along the straight line in proportion), each with
+/// z7 fixed, the last one `target` itself (with the z7 nearest the start's where `target`
+/// leaves it free). The planner solves them one after the other without the obstacles and
+/// starts the final posture problem's relaxation from the answer, where the hand is turned
+/// far from the target at the start ([`orientation_far`]).
+pub fn turn_in_steps(setting: &ArmSetting, target: &PoseTarget) -> Vec<PoseTarget> {
+    use robot_model::frame::cross;
+    let f7 = setting.arm.forward(&setting.theta0).frames[7];
+    let unit = |v: [f64; 3]| {
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|c| c / n)
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let x_t = target.z_tar;
+    let z_t = match target.approach {
+        Some(a) => a,
+        None => {
+            // The start's z7 turned into the plane across x7.
+            let z = f7.z;
+            let p: [f64; 3] = std::array::from_fn(|i| z[i] - dot(z, x_t) * x_t[i]);
+            if dot(p, p) > 1e-12 {
+                unit(p)
+            } else {
+                robot_model::frame::complete_basis(x_t).0
+            }
+        }
+    };
+    let s = [f7.x, f7.y, f7.z];
+    let t = [x_t, cross(z_t, x_t), z_t];
+    // M = T S': the turn that takes the start's axes onto the target's.
+    let m: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| t[k][i] * s[k][j]).sum()));
+    let (axis, angle) = rotation_axis_angle(&m);
+    let steps = ((angle / TURN_STEP).ceil() as usize).max(1);
+    let g0: [f64; 3] = std::array::from_fn(|i| f7.p[i] + target.d_ho * f7.z[i]);
+    (1..=steps)
+        .map(|k| {
+            let f = k as f64 / steps as f64;
+            let r = rotation_about(axis, f * angle);
+            let turn = |v: [f64; 3]| -> [f64; 3] {
+                std::array::from_fn(|i| (0..3).map(|j| r[i][j] * v[j]).sum())
+            };
+            PoseTarget {
+                x_tar: std::array::from_fn(|i| g0[i] + f * (target.x_tar[i] - g0[i])),
+                z_tar: if k == steps { x_t } else { unit(turn(s[0])) },
+                approach: Some(if k == steps { z_t } else { unit(turn(s[2])) }),
+                ..*target
+            }
+        })
+        .collect()
+}
+
+/// The axis (unit) and angle (radians, in `[0, pi]`) of the rotation matrix `m`.
+fn rotation_axis_angle(m: &[[f64; 3]; 3]) -> ([f64; 3], f64) {
+    let tr = m[0][0] + m[1][1] + m[2][2];
+    let angle = ((tr - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+    let w = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]];
+    let n = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+    if n > 1e-6 {
+        return (w.map(|v| v / n), angle);
+    }
+    if angle < 1e-6 {
+        return ([0.0, 0.0, 1.0], 0.0);
+    }
+    // A half turn: the axis from the largest column of (M + I) / 2.
+    let b: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| 0.5 * (m[i][j] + if i == j { 1.0 } else { 0.0 }))
+    });
+    let j = (0..3)
+        .max_by(|&a, &c| b[a][a].total_cmp(&b[c][c]))
+        .unwrap_or(0);
+    let c = [b[0][j], b[1][j], b[2][j]];
+    let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().max(1e-300);
+    (c.map(|v| v / l), angle)
+}
+
+/// The rotation by `angle` about the unit `axis` (Rodrigues).
+fn rotation_about(axis: [f64; 3], angle: f64) -> [[f64; 3]; 3] {
+    let (s, c) = angle.sin_cos();
+    let [x, y, z] = axis;
+    let v = 1.0 - c;
+    [
+        [c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+        [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+        [z * x * v - y * s, z * y * v + x * s, c + z * z * v],
+    ]
+}
+
+/// The settings of the relaxation of a final posture problem: the squared pose rows where the
+/// start is turned far from the target ([`orientation_far`]), else `settings` as they are.
+pub fn relaxation_settings(settings: &PlannerSettings, far: bool) -> PlannerSettings {
+    if far {
+        PlannerSettings {
+            pose_mode: PoseMode::Squared,
+            ..settings.clone()
+        }
+    } else {
+        settings.clone()
+    }
 }
 
 /// Pa: the final posture of the 7 arm joints that reaches `target`, free of collisions, closest

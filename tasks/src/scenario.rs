@@ -218,6 +218,20 @@ pub enum MovementKind {
     },
 }
 
+impl MovementKind {
+    /// The grips the movement grasps with.
+    pub fn grips(&self) -> Vec<Grip> {
+        match self {
+            MovementKind::ReachToGrasp { grip, .. } | MovementKind::HandOver { grip, .. } => {
+                vec![*grip]
+            }
+            MovementKind::Transport { .. }
+            | MovementKind::TransportPlace { .. }
+            | MovementKind::ReturnHome => vec![],
+        }
+    }
+}
+
 /// The roles of the two hands in a movement of both arms (issue 16): symmetric (the default:
 /// both arms' cost terms with their weights), or a leading hand whose terms weigh
 /// `lead_weight` times more, and the weight of the arrival synchrony term (0: none).
@@ -510,22 +524,6 @@ impl Scenario {
                 ));
             }
         }
-        // The size of the problems, estimated before any is built (issue 12, item 9).
-        let memory = crate::problems::memory_estimate(settings.n_t, objects.len());
-        if memory > crate::problems::MEMORY_BOUND {
-            let gib = |b: f64| b / (1024.0 * 1024.0 * 1024.0);
-            return Err(invalid(
-                "settings.n_t".into(),
-                format!(
-                    "is {} with {} objects: the bounce problems would have up to {} rows and need about {:.1} GiB, above the bound of {:.0} GiB (README, \"Bad input\"); lower n_t or use fewer objects",
-                    settings.n_t,
-                    objects.len(),
-                    crate::problems::bounce_rows_bound(settings.n_t, objects.len()),
-                    gib(memory),
-                    gib(crate::problems::MEMORY_BOUND)
-                ),
-            ));
-        }
         let (costs_final, costs_bounce) =
             cost_terms(&raw, &robot, &objects, &settings, path).map_err(|(f, m)| invalid(f, m))?;
         let movements = raw
@@ -541,6 +539,31 @@ impl Scenario {
             return Err(invalid(
                 "movements".into(),
                 "the scenario has no movement".into(),
+            ));
+        }
+        // The size of the problems, estimated before any is built (issue 12, item 9); a
+        // held box has more spheres than a held cylinder.
+        let carried = if movements
+            .iter()
+            .any(|m| m.kind.grips().iter().any(|g| matches!(g, Grip::Box { .. })))
+        {
+            crate::sequence::BOX_SPHERES
+        } else {
+            crate::expr::MAX_OBJECT_SPHERES
+        };
+        let memory = crate::problems::memory_estimate(settings.n_t, objects.len(), carried);
+        if memory > crate::problems::MEMORY_BOUND {
+            let gib = |b: f64| b / (1024.0 * 1024.0 * 1024.0);
+            return Err(invalid(
+                "settings.n_t".into(),
+                format!(
+                    "is {} with {} objects: the bounce problems would have up to {} rows and need about {:.1} GiB, above the bound of {:.0} GiB (README, \"Bad input\"); lower n_t or use fewer objects",
+                    settings.n_t,
+                    objects.len(),
+                    crate::problems::bounce_rows_bound_with(settings.n_t, objects.len(), carried),
+                    gib(memory),
+                    gib(crate::problems::MEMORY_BOUND)
+                ),
             ));
         }
         let mut start = [robot.arm(Arm::Right).home(), robot.arm(Arm::Left).home()];

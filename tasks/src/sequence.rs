@@ -384,8 +384,50 @@ impl Planner<'_> {
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
         let p = final_posture(name, robot, setting, target, settings)?.compile()?;
-        let q = final_posture(name, robot, &setting.inscribed(), target, settings)?.compile()?;
+        let turned = self.turned_start(name, setting, target)?;
+        let relaxed = crate::problems::relaxation_settings(
+            settings,
+            turned.is_none() && crate::problems::orientation_far(setting, target),
+        );
+        let mut q =
+            final_posture(name, robot, &setting.inscribed(), target, &relaxed)?.compile()?;
+        if let Some(x) = &turned {
+            q.set_start(x)?;
+        }
         self.solve(name, "final", &p, Some(&q))
+    }
+
+    /// Where the hand is turned far from `target` at the start ([`orientation_far`]): the
+    /// posture that reaches it through [`crate::problems::turn_in_steps`], each step's pose
+    /// solved without the obstacles from the previous answer, as the start of the final
+    /// posture problem's relaxation; `None` when the hand is not turned far or a step is not
+    /// solved (the relaxation then starts where it would, with the squared pose rows).
+    fn turned_start(
+        &self,
+        name: &str,
+        setting: &ArmSetting,
+        target: &PoseTarget,
+    ) -> Result<Option<Vec<f64>>, PlanError> {
+        if !crate::problems::orientation_far(setting, target) {
+            return Ok(None);
+        }
+        let (robot, settings) = (&self.sc.robot, &self.sc.settings);
+        let free = setting.inscribed();
+        let mut x: Option<Vec<f64>> = None;
+        for t in crate::problems::turn_in_steps(setting, target) {
+            let mut p = final_posture(name, robot, &free, &t, settings)?.compile()?;
+            if let Some(x) = &x {
+                p.set_start(x)?;
+            }
+            match self
+                .solver
+                .solve(&p, &Start::of(&p), &mut backends::NoObserver)
+            {
+                Ok(r) if r.status.is_success() => x = Some(r.x),
+                _ => return Ok(None),
+            }
+        }
+        Ok(x)
     }
 
     /// Builds and solves a bounce problem; with `settings.screening`, with only the pairs near
@@ -874,42 +916,49 @@ fn target_out(t: &PoseTarget) -> TargetOut {
         x_tar: t.x_tar,
         z_tar: t.z_tar,
         d_ho: t.d_ho,
+        approach: t.approach,
     }
 }
 
-/// The object's covering spheres in the hand frame 7 of posture `frame7`, for an object whose centre and
-/// axis in W are given.
+/// The most spheres of a held box's covering ([`CarriedObject::box_covering`]): 16 cover the
+/// toy vehicle's base (500 x 500 x 30 mm) at most 74.6 mm beyond a face, where 9 would be
+/// 104 mm and 25 would be 57 mm; every sphere adds rows against the torso and each obstacle
+/// at each sample. A choice of this project.
+pub const BOX_SPHERES: usize = 16;
+
+/// The object's covering spheres in the hand frame 7 of posture `frame7`, for an object whose
+/// centre in W is given (its orientation as declared).
 fn carried_spheres(
     obj: &SceneObject,
     centre: [f64; 3],
     frame7: &Frame<f64>,
 ) -> Result<CarriedObject, PlanError> {
-    let (d, h) = obj.cylinder().ok_or_else(|| PlanError::NotGraspable {
+    let to_local = |v: [f64; 3]| -> [f64; 3] {
+        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        [dot(&frame7.x, &v), dot(&frame7.y, &v), dot(&frame7.z, &v)]
+    };
+    let local = to_local(std::array::from_fn(|k| centre[k] - frame7.p[k]));
+    let r = obj.shape.rotation();
+    let column = |j: usize| -> [f64; 3] { [r[0][j], r[1][j], r[2][j]] };
+    if let Some((d, h)) = obj.cylinder() {
+        let axis = obj.axis();
+        return Ok(CarriedObject::covering(
+            d,
+            h,
+            CARRIED_SPHERES,
+            local,
+            to_local(axis),
+        )?);
+    }
+    let half = obj.box_half().ok_or_else(|| PlanError::NotGraspable {
         object: obj.name.clone(),
     })?;
-    let rel = [
-        centre[0] - frame7.p[0],
-        centre[1] - frame7.p[1],
-        centre[2] - frame7.p[2],
-    ];
-    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let local = [
-        dot(&frame7.x, &rel),
-        dot(&frame7.y, &rel),
-        dot(&frame7.z, &rel),
-    ];
-    let axis = obj.axis();
-    let local_axis = [
-        dot(&frame7.x, &axis),
-        dot(&frame7.y, &axis),
-        dot(&frame7.z, &axis),
-    ];
-    Ok(CarriedObject::covering(
-        d,
-        h,
-        CARRIED_SPHERES,
+    Ok(CarriedObject::box_covering(
+        half,
+        BOX_SPHERES,
         local,
-        local_axis,
+        to_local(column(2)),
+        to_local(column(0)),
     )?)
 }
 
@@ -1097,12 +1146,36 @@ impl Planner<'_> {
         };
         let first = mv.arm.unwrap_or(Arm::Right);
         for arm in [first, other(first)] {
-            let obstacles: Vec<_> = world
+            let f7 = robot.arm(arm).forward(&world.posture[slot(arm)]).frames[7];
+            let held: Vec<_> = world
+                .held_by(arm)
+                .into_iter()
+                .filter_map(|i| world.hold(i, arm).map(|h| h.spheres.solid(&f7)))
+                .collect();
+            // What the arm holds may rest on a support (the base on its stand): its spheres
+            // are not measured against it, the arm's own are.
+            let (supports, obstacles): (Vec<_>, Vec<_>) = world
                 .objects
                 .iter()
                 .filter(|o| o.holds.is_empty() && o.placed_by != Some(arm))
                 .map(|o| (o.object.name.clone(), o.object.shape.clone()))
-                .collect();
+                .partition(|(_, shape)| held.iter().any(|h| rests_on(h, shape)));
+            if let Some(p) = crate::check::deepest_penetration(
+                &robot.torso,
+                robot.table_height,
+                &crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &[]),
+                &supports,
+                &[],
+            ) {
+                return Err(PlanError::RestCollision {
+                    movement: index,
+                    name: mv.name.clone(),
+                    arm: arm.key(),
+                    sphere: p.sphere,
+                    obstacle: p.obstacle,
+                    depth: p.depth,
+                });
+            }
             let (torso, table) = (&robot.torso, robot.table_height);
             // What the arm holds against the table: its lowest point (exact).
             let frame7 = robot.arm(arm).forward(&world.posture[slot(arm)]).frames[7];

@@ -59,6 +59,8 @@ pub(crate) struct Target {
     /// Unit.
     pub z_tar: [f64; 3],
     pub d_ho: f64,
+    /// Unit, where the grip fixes z7.
+    pub approach: Option<[f64; 3]>,
 }
 
 /// A validated segment.
@@ -98,10 +100,22 @@ impl Seg {
                 if n < 1e-12 {
                     return Err(bad(format!("{f}.target.z_tar"), "is the zero vector"));
                 }
+                let approach = match t.approach {
+                    None => None,
+                    Some(a) => {
+                        let a = finite3(&format!("{f}.target.approach"), a)?;
+                        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                        if n < 1e-12 {
+                            return Err(bad(format!("{f}.target.approach"), "is the zero vector"));
+                        }
+                        Some(a.map(|v| v / n))
+                    }
+                };
                 Some(Target {
                     x_tar: finite3(&format!("{f}.target.x_tar"), t.x_tar)?,
                     z_tar: [z[0] / n, z[1] / n, z[2] / n],
                     d_ho: finite(&format!("{f}.target.d_ho"), t.d_ho)?,
+                    approach,
                 })
             }
         };

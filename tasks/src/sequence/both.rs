@@ -225,17 +225,21 @@ impl Planner<'_> {
         parts: &[Part],
     ) -> Result<([[f64; N_JOINTS]; 2], ProblemOut), PlanError> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
+        let far = parts
+            .iter()
+            .any(|p| crate::problems::orientation_far(&p.setting, &p.target));
+        let relaxed_settings = crate::problems::relaxation_settings(settings, far);
         let build = |relaxed: bool| -> Result<Problem, PlanError> {
             let mut m = Model::new(name);
             let mut vars: Vec<(Vars, Arc<ArmKin>)> = Vec::new();
             for p in parts {
                 m.set_prefix(&format!("{}.", p.arm.key()));
-                let s = if relaxed {
-                    p.setting.inscribed()
+                let (s, ps) = if relaxed {
+                    (p.setting.inscribed(), &relaxed_settings)
                 } else {
-                    p.setting.clone()
+                    (p.setting.clone(), settings)
                 };
-                vars.push(add_final_arm(&mut m, name, robot, &s, &p.target, settings)?);
+                vars.push(add_final_arm(&mut m, name, robot, &s, &p.target, ps)?);
             }
             m.set_prefix("");
             add_arms_rows(&mut m, &vars, IndexSet::scalar(), 0.0)?;

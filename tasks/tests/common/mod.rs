@@ -80,6 +80,7 @@ pub fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
                 x_tar,
                 z_tar: pose.x7(),
                 d_ho,
+                approach: None,
             }),
         }],
         problems: vec![solved("P1a", "final")],
