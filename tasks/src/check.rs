@@ -31,7 +31,10 @@
 //! schedule allows ([`ContactCheck`], [`crate::problems::ContactSchedule`]): nothing at all
 //! but the finger spheres, nothing before the schedule closes onto the contact, at most the
 //! depth at the contact posture (the end of a grasp, the start of a release), where each finger
-//! sphere's centre must be on or outside the surface.
+//! sphere's centre must be on or outside the surface. A grasped object is exempt only for the
+//! hand that grasps it (the movement's `object`): in a reach of both hands (issue 16) the
+//! second hand's goal is `second.object`, measured the same way against the second arm's
+//! spheres (`second_contact`), and a goal of one hand stays an obstacle of the other arm.
 //!
 //! Collisions between samples of the planner's grid are reported as they are found: the planner
 //! constrains only its samples (aros-facts.md, "Sampled time lets collisions through").
@@ -269,6 +272,9 @@ pub struct MovementCheck {
     pub joint_margin: f64,
     /// The grasp or release of the movement, if any.
     pub contact: Option<ContactCheck>,
+    /// In a reach of both hands, the second hand's grasp.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_contact: Option<ContactCheck>,
 }
 
 /// The contact of a grasp or a release (issue 11): the only place where spheres may overlap an
@@ -827,18 +833,27 @@ fn check_sequence(
         // What the movement does to the holdings.
         let object = m.object.clone();
         match m.kind.as_str() {
-            "reach_to_grasp" => match object {
-                Some(o) if plan.scene.iter().any(|s| s.name == o) => {
-                    let h = holds.entry(o.clone()).or_default();
-                    if h.iter().any(|(x, _)| *x == a) {
-                        fault(ix, format!("{f}: the {} hand grasps `{o}`, which it holds already", a.key()), 0.0);
-                    } else {
-                        h.push((a, None));
+            // A reach of both hands (issue 16): each hand grasps its own goal.
+            "reach_to_grasp" => {
+                let mut goals = vec![(a, "object", object)];
+                if mov.second.is_some() {
+                    goals.push((b, "second.object", mov.second_object.clone()));
+                }
+                for (arm, field, object) in goals {
+                    match object {
+                        Some(o) if plan.scene.iter().any(|s| s.name == o) => {
+                            let h = holds.entry(o.clone()).or_default();
+                            if h.iter().any(|(x, _)| *x == arm) {
+                                fault(ix, format!("{f}: the {} hand grasps `{o}`, which it holds already", arm.key()), 0.0);
+                            } else {
+                                h.push((arm, None));
+                            }
+                        }
+                        Some(o) => fault(ix, format!("{f}.{field} `{o}` is not in the plan's scene"), 0.0),
+                        None => fault(ix, format!("{f}.{field} is missing for a reach_to_grasp"), 0.0),
                     }
                 }
-                Some(o) => fault(ix, format!("{f}.object `{o}` is not in the plan's scene"), 0.0),
-                None => fault(ix, format!("{f}.object is missing for a reach_to_grasp"), 0.0),
-            },
+            }
             "transport" | "transport_place" => {
                 let held = held_by(&holds, a);
                 match &object {
@@ -889,10 +904,23 @@ fn check_sequence(
             "hand_over" => fault(ix, format!("{f}: a hand_over moves both arms and has `second`"), 0.0),
             other => fault(ix, format!("{f}.kind `{other}` is not one of reach_to_grasp, transport, transport_place, return_home, hand_over"), 0.0),
         }
-        if !matches!(m.kind.as_str(), "hand_over" | "transport") && mov.second.is_some() {
+        if !matches!(
+            m.kind.as_str(),
+            "hand_over" | "transport" | "reach_to_grasp"
+        ) && mov.second.is_some()
+        {
             fault(
                 ix,
-                format!("{f}.second: only a hand_over or a transport moves both arms"),
+                format!(
+                    "{f}.second: only a reach_to_grasp, a hand_over or a transport moves both arms"
+                ),
+                0.0,
+            );
+        }
+        if m.kind != "reach_to_grasp" && mov.second_object.is_some() {
+            fault(
+                ix,
+                format!("{f}.second.object: only a reach_to_grasp of both arms names the second hand's object"),
                 0.0,
             );
         }
@@ -978,10 +1006,8 @@ fn contact_object(
     idle_arm: Arm,
     idle: &[f64; N_JOINTS],
 ) -> Option<(String, PreparedSolid, bool)> {
-    for (name, e, reason) in &mov.scene {
-        if reason.as_deref() == Some("grasped") {
-            return Some((name.clone(), e.prepared(), false));
-        }
+    if let Some((name, solid)) = grasped_in_scene(mov, mov.object.as_deref()) {
+        return Some((name, solid, false));
     }
     let c = mov.idle_carried.as_ref()?;
     let release = match mov.idle_carried_reason.as_deref() {
@@ -991,6 +1017,16 @@ fn contact_object(
     };
     let palm = robot.arm(idle_arm).forward(idle).frames[7];
     Some((c.name.clone(), c.placed(&palm), release))
+}
+
+/// The scene object named `object` that the movement grasps (exempt as `grasped`), as its
+/// declared solid.
+fn grasped_in_scene(mov: &Mov, object: Option<&str>) -> Option<(String, PreparedSolid)> {
+    let object = object?;
+    mov.scene
+        .iter()
+        .find(|(name, _, reason)| name == object && reason.as_deref() == Some("grasped"))
+        .map(|(name, e, _)| (name.clone(), e.prepared()))
 }
 
 /// A body that moves with an arm at a sample: one of its spheres, or the cylinder it holds.
@@ -1153,9 +1189,19 @@ impl<'a> Geometry<'a> {
     /// object is not an obstacle of the support it is placed on).
     fn fixed_pairs(&self, body: &Body, idle: bool, f: &mut dyn FnMut(Pair)) {
         let torso = &self.robot.torso;
-        let exempt = |reason: Option<&str>, carried: bool| match reason {
+        // A grasped object is not an obstacle of the hand that grasps it: the moving arm's
+        // (the movement's `object`) or, in a reach of both hands, the second arm's.
+        let grasps = |oname: &str| {
+            let own = if idle {
+                &self.mov.second_object
+            } else {
+                &self.mov.object
+            };
+            own.as_deref() == Some(oname)
+        };
+        let exempt = |oname: &str, reason: Option<&str>, carried: bool| match reason {
             Some("placed") => idle,
-            Some("grasped") => !idle,
+            Some("grasped") => grasps(oname),
             Some("support") => !idle && carried,
             _ => false,
         };
@@ -1178,7 +1224,7 @@ impl<'a> Geometry<'a> {
                     ));
                 }
                 for (oname, e, reason) in &self.scene {
-                    if !exempt(*reason, *carried) {
+                    if !exempt(oname, *reason, *carried) {
                         let c = e.exact_clearance(*p, *r);
                         f(sphere_pair(name, oname, *p, *r, c, e.closest_point(*p)));
                     }
@@ -1196,7 +1242,7 @@ impl<'a> Geometry<'a> {
                 f(t);
                 f(held_table_pair(name, solid, self.table));
                 for (oname, e, reason) in &self.scene {
-                    if !exempt(*reason, true) {
+                    if !exempt(oname, *reason, true) {
                         f(solid_pair(name, oname, solid, e));
                     }
                 }
@@ -1416,39 +1462,18 @@ fn check_movement(
         let seg = &mov.segs[contact_seg];
         let tau = if *release { 0.0 } else { 1.0 };
         let t = seg.t_start - mov.segs[0].t_start + tau * seg.td;
-        let mut touching = Vec::new();
-        for (k, (name, p, r, _)) in arm_spheres(model, &seg.posture(tau), None)
-            .into_iter()
-            .enumerate()
-        {
-            let c = solid.exact_clearance(p, r);
-            contact_depth.push(c);
-            if c < -PENETRATION_TOLERANCE {
-                touching.push((name.clone(), -c));
-                // The contact tolerance: a finger sphere's centre on or outside the surface;
-                // nothing else touches.
-                let finger = (FIRST_FINGER_SPHERE..robot_model::N_SPHERES).contains(&k);
-                let limit = if finger { r } else { 0.0 };
-                if -c > limit + PENETRATION_TOLERANCE {
-                    let what = if finger {
-                        format!(
-                            "contact: sphere `{name}`'s centre {:.3} mm inside `{oname}`",
-                            -c - r
-                        )
-                    } else {
-                        format!("contact: sphere `{name}` (not a finger) into `{oname}`")
-                    };
-                    rec.record(t, ViolationKind::Collision, what, -c - limit);
-                }
-            }
-        }
+        let (depth, cc) = contact_at(
+            &mut rec,
+            model,
+            &seg.posture(tau),
+            t,
+            oname,
+            solid,
+            *release,
+        );
+        contact_depth = depth;
         schedule = Some(ContactSchedule::new(target_clearance, *release));
-        contact_check = Some(ContactCheck {
-            object: oname.clone(),
-            kind: if *release { "release" } else { "grasp" },
-            touching,
-            min_margin: None,
-        });
+        contact_check = Some(cc);
     }
     let t0 = mov.segs[0].t_start;
     let mut best: Option<MinClearance> = None;
@@ -1515,30 +1540,14 @@ fn check_movement(
                 }
             }
             let spheres = arm_spheres(model, &q, mov.carried.as_ref());
-            if let (Some((oname, solid, _)), Some(sch), Some(cc)) =
+            if let (Some((_, solid, _)), Some(sch), Some(cc)) =
                 (contact_now, &schedule, contact_check.as_mut())
             {
-                for (k, (name, p, r, _)) in spheres.iter().enumerate() {
-                    let c = solid.exact_clearance(*p, *r);
-                    let allowed = match contact_depth.get(k) {
-                        Some(&d) if s == contact_seg => sch.allowed_overlap(tau, k, d),
-                        _ => 0.0,
-                    };
-                    let margin = c + allowed;
-                    if cc.min_margin.as_ref().is_none_or(|b| margin < b.clearance) {
-                        cc.min_margin = Some(MinClearance {
-                            clearance: margin,
-                            time: t,
-                            sphere: name.clone(),
-                            obstacle: oname.clone(),
-                        });
-                    }
-                    if margin < -PENETRATION_TOLERANCE {
-                        let what =
-                            format!("sphere `{name}` into `{oname}` beyond the contact schedule");
-                        rec.record(t, ViolationKind::Collision, what, -margin);
-                    }
-                }
+                let allowed = |k: usize| match contact_depth.get(k) {
+                    Some(&d) if s == contact_seg => sch.allowed_overlap(tau, k, d),
+                    _ => 0.0,
+                };
+                contact_sample(&mut rec, cc, &spheres, solid, &allowed, t);
             }
             let see = |p: &Pair, best: &mut Option<MinClearance>| {
                 if best.as_ref().is_none_or(|b| p.clearance < b.clearance) {
@@ -1574,15 +1583,64 @@ fn check_movement(
             geometry.moving_pairs(&q, false, &mut modelled);
         }
     }
-    let second: Vec<(&validate::Seg, &robot_model::ArmModel)> = mov
+    // A reach of both hands: the second hand's grasp of its own object, at the same
+    // resolution (its pairs with everything else are the idle arm's of each sample above).
+    let second_contact = match (
+        &mov.second,
+        grasped_in_scene(mov, mov.second_object.as_deref()),
+    ) {
+        (Some(sec), Some((oname, solid))) => {
+            let last = sec.len() - 1;
+            let end = &sec[last];
+            let (depth, mut cc) = contact_at(
+                &mut rec,
+                idle_model,
+                &end.posture(1.0),
+                end.t_start - t0 + end.td,
+                &oname,
+                &solid,
+                false,
+            );
+            let sch = ContactSchedule::new(target_clearance, false);
+            for (s, seg) in sec.iter().enumerate() {
+                for i in 0..=n {
+                    if s > 0 && i == 0 {
+                        continue;
+                    }
+                    let tau = i as f64 / n as f64;
+                    let spheres = arm_spheres(idle_model, &seg.posture(tau), None);
+                    let allowed = |k: usize| match depth.get(k) {
+                        Some(&d) if s == last => sch.allowed_overlap(tau, k, d),
+                        _ => 0.0,
+                    };
+                    let t = seg.t_start - t0 + tau * seg.td;
+                    contact_sample(&mut rec, &mut cc, &spheres, &solid, &allowed, t);
+                }
+            }
+            Some(cc)
+        }
+        _ => None,
+    };
+    let second: Vec<(&validate::Seg, &robot_model::ArmModel, String)> = mov
         .second
         .iter()
         .flatten()
-        .map(|s| (s, idle_model))
+        .enumerate()
+        .map(|(k, s)| {
+            (
+                s,
+                idle_model,
+                format!("{} arm's segment {}", idle_arm.key(), k + 1),
+            )
+        })
         .collect();
-    let own: Vec<(&validate::Seg, &robot_model::ArmModel)> =
-        mov.segs.iter().map(|s| (s, model)).collect();
-    for (s, (seg, model)) in own.into_iter().chain(second).enumerate() {
+    let own: Vec<(&validate::Seg, &robot_model::ArmModel, String)> = mov
+        .segs
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (s, model, format!("segment {}", k + 1)))
+        .collect();
+    for (seg, model, which) in own.into_iter().chain(second) {
         if let Some(tg) = &seg.target {
             let t = seg.t_start - t0 + seg.td;
             let pose = model.forward(&seg.posture(1.0));
@@ -1604,8 +1662,7 @@ fn check_movement(
                 ori_err = Some(ori_err.map_or(b, |p| p.max(b)));
                 if b.is_nan() || b > ORIENTATION_TOLERANCE_DEG {
                     let what = format!(
-                        "segment {} z7 off the grip's approach (tolerance {ORIENTATION_TOLERANCE_DEG} deg)",
-                        s + 1
+                        "{which} z7 off the grip's approach (tolerance {ORIENTATION_TOLERANCE_DEG} deg)"
                     );
                     rec.record(t, ViolationKind::TargetOrientation, what, b);
                 }
@@ -1613,17 +1670,13 @@ fn check_movement(
             pos_err = Some(pos_err.map_or(e, |p| p.max(e)));
             ori_err = Some(ori_err.map_or(a, |p| p.max(a)));
             if e.is_nan() || e > POSITION_TOLERANCE {
-                let what = format!(
-                    "segment {} grasp point off x_tar (tolerance {POSITION_TOLERANCE} mm)",
-                    s + 1
-                );
+                let what =
+                    format!("{which} grasp point off x_tar (tolerance {POSITION_TOLERANCE} mm)");
                 rec.record(t, ViolationKind::TargetPosition, what, e);
             }
             if a.is_nan() || a > ORIENTATION_TOLERANCE_DEG {
-                let what = format!(
-                    "segment {} x7 off z_tar (tolerance {ORIENTATION_TOLERANCE_DEG} deg)",
-                    s + 1
-                );
+                let what =
+                    format!("{which} x7 off z_tar (tolerance {ORIENTATION_TOLERANCE_DEG} deg)");
                 rec.record(t, ViolationKind::TargetOrientation, what, a);
             }
         }
@@ -1639,8 +1692,83 @@ fn check_movement(
         orientation_error_deg: ori_err,
         joint_margin: margin,
         contact: contact_check,
+        second_contact,
     };
     (result, rec.violations)
+}
+
+/// The contact posture `q` of a grasp or a release by `model`'s arm, at time `t`: each
+/// sphere's depth in `solid`, with the contact's tolerance (a finger sphere's centre on or
+/// outside the surface; nothing else touches) recorded as violations, and the contact's
+/// record for the samples to fill.
+fn contact_at(
+    rec: &mut Recorder,
+    model: &robot_model::ArmModel,
+    q: &[f64; N_JOINTS],
+    t: f64,
+    oname: &str,
+    solid: &PreparedSolid,
+    release: bool,
+) -> (Vec<f64>, ContactCheck) {
+    let mut depth = Vec::new();
+    let mut touching = Vec::new();
+    for (k, (name, p, r, _)) in arm_spheres(model, q, None).into_iter().enumerate() {
+        let c = solid.exact_clearance(p, r);
+        depth.push(c);
+        if c < -PENETRATION_TOLERANCE {
+            touching.push((name.clone(), -c));
+            let finger = (FIRST_FINGER_SPHERE..robot_model::N_SPHERES).contains(&k);
+            let limit = if finger { r } else { 0.0 };
+            if -c > limit + PENETRATION_TOLERANCE {
+                let what = if finger {
+                    format!(
+                        "contact: sphere `{name}`'s centre {:.3} mm inside `{oname}`",
+                        -c - r
+                    )
+                } else {
+                    format!("contact: sphere `{name}` (not a finger) into `{oname}`")
+                };
+                rec.record(t, ViolationKind::Collision, what, -c - limit);
+            }
+        }
+    }
+    let check = ContactCheck {
+        object: oname.to_string(),
+        kind: if release { "release" } else { "grasp" },
+        touching,
+        min_margin: None,
+    };
+    (depth, check)
+}
+
+/// One sample of a grasp or a release at time `t`: every body of `spheres` against `solid`,
+/// beyond the overlap `allowed(k)` that the contact schedule gives sphere `k` there.
+fn contact_sample(
+    rec: &mut Recorder,
+    cc: &mut ContactCheck,
+    spheres: &[(String, [f64; 3], f64, bool)],
+    solid: &PreparedSolid,
+    allowed: &dyn Fn(usize) -> f64,
+    t: f64,
+) {
+    for (k, (name, p, r, _)) in spheres.iter().enumerate() {
+        let margin = solid.exact_clearance(*p, *r) + allowed(k);
+        if cc.min_margin.as_ref().is_none_or(|b| margin < b.clearance) {
+            cc.min_margin = Some(MinClearance {
+                clearance: margin,
+                time: t,
+                sphere: name.clone(),
+                obstacle: cc.object.clone(),
+            });
+        }
+        if margin < -PENETRATION_TOLERANCE {
+            let what = format!(
+                "sphere `{name}` into `{}` beyond the contact schedule",
+                cc.object
+            );
+            rec.record(t, ViolationKind::Collision, what, -margin);
+        }
+    }
 }
 
 fn opt(v: Option<f64>, prec: usize) -> String {

@@ -145,6 +145,23 @@ pub enum PlanError {
         /// What is wrong.
         message: String,
     },
+    /// A reach of both hands cannot start from the world as it is (issue 16): a hand that
+    /// holds something, or a goal that a hand holds already.
+    #[error(
+        "movement {movement} (`{name}`): the {hand} hand cannot reach for `{object}`: {message}"
+    )]
+    ReachBoth {
+        /// 1-based movement.
+        movement: usize,
+        /// The movement's name.
+        name: String,
+        /// `right` or `left`: the hand whose goal it is.
+        hand: &'static str,
+        /// The goal's object.
+        object: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] nlp_core::ModelError),

@@ -399,8 +399,8 @@ pub struct MovementOut {
     pub left: Vec<Vec<f64>>,
     /// The moving hand's palm point H at each sample (mm).
     pub hand_path: Vec<[f64; 3]>,
-    /// A movement of both arms (issue 16; `kind = "hand_over"` of a scenario's
-    /// `arm = "both"`): the second moving arm. `arm`, `segments`, `hand_path` and `carried` are
+    /// A movement of both arms (issue 16; `kind = "hand_over"`, `"transport"` or
+    /// `"reach_to_grasp"` of a scenario's `arm = "both"`): the second moving arm. `arm`, `segments`, `hand_path` and `carried` are
     /// then the receiving arm's, and `idle_carried` and `idle_posture` (its start) the second
     /// arm's, which moves along `second.segments` during the same interval.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -417,4 +417,8 @@ pub struct SecondArmOut {
     pub segments: Vec<SegmentOut>,
     /// Its palm point H at each sample (mm).
     pub hand_path: Vec<[f64; 3]>,
+    /// In a reach of both hands (`kind = "reach_to_grasp"`): the object this hand grasps (the
+    /// movement's `object` is the first hand's; both may name one object).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<String>,
 }

@@ -216,6 +216,25 @@ pub enum MovementKind {
         /// The receiving hand's grip.
         grip: Grip,
     },
+    /// Both hands reach and grasp at once (issue 16), each its own goal: two objects, or one
+    /// object with both hands (a bimanual grasp, which a [`MovementKind::Transport`] of both
+    /// arms then carries); one joint final posture problem and one joint bounce problem with
+    /// both hands free (`tasks::sequence::both`).
+    ReachBoth {
+        /// The right hand's goal.
+        right: Goal,
+        /// The left hand's goal.
+        left: Goal,
+    },
+}
+
+/// One hand's goal in a reach of both hands: the object and the grip on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Goal {
+    /// The object, by name.
+    pub object: String,
+    /// The grip.
+    pub grip: Grip,
 }
 
 impl MovementKind {
@@ -225,6 +244,7 @@ impl MovementKind {
             MovementKind::ReachToGrasp { grip, .. } | MovementKind::HandOver { grip, .. } => {
                 vec![*grip]
             }
+            MovementKind::ReachBoth { right, left } => vec![right.grip, left.grip],
             MovementKind::Transport { .. }
             | MovementKind::TransportPlace { .. }
             | MovementKind::ReturnHome => vec![],

@@ -1240,12 +1240,15 @@ impl Planner<'_> {
             (None, MovementKind::Transport { object, to }) => {
                 return self.transport_both(index, mv, world, object, *to, mv.roles)
             }
-            (None, _) => {
-                return Err(PlanError::HandOver {
-                    movement: index,
-                    message: "a movement of both arms is a `hand_over` or a `transport`".into(),
-                })
+            (None, MovementKind::ReachBoth { right, left }) => {
+                return self.reach_both(index, mv, world, [right, left], mv.roles)
             }
+            (None, _) => return Err(PlanError::HandOver {
+                movement: index,
+                message:
+                    "a movement of both arms is a `reach_to_grasp`, a `hand_over` or a `transport`"
+                        .into(),
+            }),
         };
         let robot = &sc.robot;
         let theta0 = world.posture[slot(arm)];
@@ -1426,6 +1429,12 @@ impl Planner<'_> {
                     message: "a `hand_over` moves both arms (`arm = \"both\"`)".into(),
                 })
             }
+            MovementKind::ReachBoth { .. } => return Err(PlanError::HandOver {
+                movement: index,
+                message:
+                    "a goal per hand (`right`, `left`) is a reach of both arms (`arm = \"both\"`)"
+                        .into(),
+            }),
             MovementKind::ReturnHome => {
                 // Release what this hand holds together with the other hand.
                 let mut released = Vec::new();
@@ -1504,6 +1513,7 @@ impl Planner<'_> {
                 MovementKind::TransportPlace { .. } => "transport_place",
                 MovementKind::ReturnHome => "return_home",
                 MovementKind::HandOver { .. } => "hand_over",
+                MovementKind::ReachBoth { .. } => "reach_to_grasp",
             }
             .to_string(),
             arm: arm.key().to_string(),

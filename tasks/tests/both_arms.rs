@@ -323,7 +323,7 @@ fn bad_movements_of_both_arms_name_the_field() {
     let cases = [
         (
             "kind = \"hand_over\"\nobject",
-            "kind = \"reach_to_grasp\"\nobject",
+            "kind = \"transport_place\"\nobject",
             "kind",
         ),
         (
@@ -381,4 +381,226 @@ fn bad_movements_of_both_arms_name_the_field() {
         e.contains("movement 2") && e.contains("the left hand only"),
         "{e}"
     );
+}
+
+/// The toy-vehicle scene and settings with `movements` instead of the task's, at the reduced
+/// resolution of the tests of roles (n_t = 10, two starts of the bounce search).
+fn scene_with(movements: &str) -> String {
+    let text = scenario_text();
+    let head = text.split("[[movements]]").next().unwrap();
+    let head = head.replacen("n_t = 20 ", "n_t = 10\nbounce_starts = 2\n#", 1);
+    format!("{head}{movements}")
+}
+
+const REACH_TWO: &str = r#"
+[[movements]]
+name = "both hands reach"
+arm = "both"
+kind = "reach_to_grasp"
+right = { object = "blue_column", grip = { offset = 0.0, x7 = "up" } }
+left = { object = "magenta_column", grip = { offset = -60.0, x7 = "down" } }
+roles = { synchrony = 1.0 }
+"#;
+
+fn robot() -> robot_model::Robot {
+    Scenario::from_str_at(&scenario_text(), "both.toml", None)
+        .unwrap()
+        .robot
+}
+
+/// Both hands reach for two columns at once: one joint Pa (7 + 7 variables) and one joint Pb
+/// with both hands free (9 + 9), each hand's contact schedule against its own column; `check`
+/// passes, and afterwards each hand holds its column (the right one carries it next, the left
+/// one holding its own). A left hand that misses its column fails the check, which names it.
+#[test]
+fn both_hands_reach_for_two_columns_at_once() {
+    let text = scene_with(&format!(
+        "{REACH_TWO}
+[[movements]]
+name = \"lift the blue column (right)\"
+arm = \"right\"
+kind = \"transport\"
+object = \"blue_column\"
+to = [430.0, -620.0, -330.0]
+"
+    ));
+    let p = plan_text(&text).unwrap();
+    for r in p.movements.iter().flat_map(|m| &m.problems) {
+        assert_eq!(r.status, "optimal", "{}: {}", r.name, r.native_status);
+    }
+    let m1 = &p.movements[0];
+    assert_eq!(
+        (m1.kind.as_str(), m1.arm.as_str()),
+        ("reach_to_grasp", "right")
+    );
+    let second = m1.second.as_ref().unwrap();
+    assert_eq!(second.arm, "left");
+    assert_eq!(m1.object.as_deref(), Some("blue_column"));
+    assert_eq!(second.object.as_deref(), Some("magenta_column"));
+    let (pa, pb) = (&m1.problems[0], &m1.problems[1]);
+    assert_eq!((pa.name.as_str(), pa.n), ("P1a", 14));
+    assert_eq!((pb.name.as_str(), pb.n), ("P1b", 18));
+    let names: Vec<&str> = pb.families.iter().map(|f| f.name.as_str()).collect();
+    for f in ["right.target_clearance", "left.target_clearance", "arms"] {
+        assert!(
+            names
+                .iter()
+                .any(|n| *n == f || n.starts_with(&format!("{f}."))),
+            "{f}: {names:?}"
+        );
+    }
+    let (a, b) = (&m1.segments[0], &second.segments[0]);
+    assert_eq!((a.t_start, a.td, a.tb), (b.t_start, b.td, b.tb));
+    // Afterwards each hand holds its column.
+    let m2 = &p.movements[1];
+    assert_eq!(
+        m2.carried.as_ref().map(|c| c.object.as_str()),
+        Some("blue_column")
+    );
+    assert_eq!(
+        m2.idle_carried.as_ref().map(|c| c.object.as_str()),
+        Some("magenta_column")
+    );
+    let robot = robot();
+    let report = check_plan(&p, &robot).unwrap();
+    assert!(report.passed(), "{report}");
+    let c = &report.movements[0];
+    assert_eq!(c.contact.as_ref().unwrap().object, "blue_column");
+    assert_eq!(c.second_contact.as_ref().unwrap().object, "magenta_column");
+    assert!(!c.second_contact.as_ref().unwrap().touching.is_empty());
+    // A left hand that ends 0.1 rad of its wrist away misses its column.
+    let mut bad = p.clone();
+    bad.movements[0].second.as_mut().unwrap().segments[0].thetaf[5] += 0.1;
+    let report = check_plan(&bad, &robot).unwrap();
+    assert!(
+        report.violations.iter().any(|v| v.movement == 1
+            && v.kind == tasks::check::ViolationKind::TargetPosition
+            && v.what
+                .contains("left arm's segment 1 grasp point off x_tar")),
+        "{report}"
+    );
+}
+
+/// Both hands grasp one column (the left 60 mm below its centre, x7 down; the right 90 mm
+/// above it, x7 up: the toy-vehicle task's two grips) and then carry it together. The column
+/// stands where the task's hands meet, its centre at the hand-over point (400, 150, -250) (on
+/// a stand the scene leaves out): at its own place (725, 750) it is beyond the right hand's
+/// reach, and standing on the table near the middle (at (400, 150), (450, 50), (500, -50),
+/// ... without the base) the right hand's one-arm reach with this grip fails in its P1b as
+/// the joint one does.
+#[test]
+fn both_hands_grasp_one_column_and_carry_it() {
+    let text = scene_with(
+        r#"
+[[movements]]
+name = "both hands grasp the column"
+arm = "both"
+kind = "reach_to_grasp"
+right = { object = "magenta_column", grip = { offset = 90.0, x7 = "up" } }
+left = { object = "magenta_column", grip = { offset = -60.0, x7 = "down" } }
+
+[[movements]]
+name = "carry it together"
+arm = "both"
+kind = "transport"
+object = "magenta_column"
+to = [420.0, 50.0, -250.0]
+"#,
+    );
+    let text = text.replacen(
+        "centre = [725.0, 750.0]",
+        "centre = [400.0, 150.0, -250.0]",
+        1,
+    );
+    let p = plan_text(&text).unwrap();
+    for r in p.movements.iter().flat_map(|m| &m.problems) {
+        assert_eq!(r.status, "optimal", "{}: {}", r.name, r.native_status);
+    }
+    let m1 = &p.movements[0];
+    assert_eq!(m1.object.as_deref(), Some("magenta_column"));
+    assert_eq!(
+        m1.second.as_ref().unwrap().object.as_deref(),
+        Some("magenta_column")
+    );
+    assert_eq!(m1.problems[1].n, 18);
+    let m2 = &p.movements[1];
+    assert_eq!(
+        (
+            m2.carried.as_ref().map(|c| c.object.as_str()),
+            m2.idle_carried.as_ref().map(|c| c.object.as_str())
+        ),
+        (Some("magenta_column"), Some("magenta_column"))
+    );
+    let report = check_plan(&p, &robot()).unwrap();
+    assert!(report.passed(), "{report}");
+    let c = &report.movements[0];
+    for contact in [&c.contact, &c.second_contact] {
+        assert_eq!(contact.as_ref().unwrap().object, "magenta_column");
+    }
+}
+
+#[test]
+fn bad_reaches_of_both_hands_name_the_field() {
+    let cases: [(&str, &str, &str); 9] = [
+        (
+            "left = { object = \"magenta_column\", grip = { offset = -60.0, x7 = \"down\" } }\n",
+            "",
+            "movements[0].left",
+        ),
+        ("object = \"blue_column\"", "object = \"violet_column\"", "movements[0].right.object"),
+        ("grip = { offset = 0.0, x7 = \"up\" }", "grip = { offset = 0.0, x7 = \"sideways\" }", "movements[0].right.grip.x7"),
+        ("right = { object = \"blue_column\", grip = { offset = 0.0, x7 = \"up\" } }", "right = { object = \"blue_column\" }", "movements[0].right.grip"),
+        (
+            "left = { object = \"magenta_column\", grip = { offset = -60.0, x7 = \"down\" } }",
+            "left = { object = \"base\", grip = { face = \"+z\", x7 = \"+x\", offset = 0.0 } }",
+            "movements[0].left.object",
+        ),
+        ("kind = \"reach_to_grasp\"", "kind = \"reach_to_grasp\"\nobject = \"blue_column\"", "movements[0].object"),
+        ("kind = \"reach_to_grasp\"", "kind = \"reach_to_grasp\"\ngrip = { offset = 0.0, x7 = \"up\" }", "movements[0].grip"),
+        ("kind = \"reach_to_grasp\"", "kind = \"hand_over\"\nobject = \"blue_column\"\nto = [400.0, 150.0, -250.0]\ngrip = { offset = 0.0, x7 = \"up\" }", "movements[0].right"),
+        ("arm = \"both\"", "arm = \"right\"", "movements[0].right"),
+    ];
+    // Without `roles`, which a movement of one arm refuses first.
+    let text = scene_with(&REACH_TWO.replace("roles = { synchrony = 1.0 }\n", ""));
+    for (from, to, field) in cases {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let e = Scenario::from_str_at(&bad, "both.toml", None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{to}: {e}");
+    }
+    // At plan time: a goal that a hand holds already, a hand that holds something.
+    let grasp = |arm: &str, object: &str, grip: &str| {
+        format!("\n[[movements]]\nname = \"grasp\"\narm = \"{arm}\"\nkind = \"reach_to_grasp\"\nobject = \"{object}\"\ngrip = {grip}\n")
+    };
+    let reach = |right: &str, left: &str| {
+        format!("\n[[movements]]\nname = \"both hands reach\"\narm = \"both\"\nkind = \"reach_to_grasp\"\nright = {{ object = \"{right}\", grip = {{ offset = 0.0, x7 = \"up\" }} }}\nleft = {{ object = \"{left}\", grip = {{ offset = -60.0, x7 = \"down\" }} }}\n")
+    };
+    let left_magenta = grasp(
+        "left",
+        "magenta_column",
+        "{ offset = -60.0, x7 = \"down\" }",
+    );
+    let cases = [
+        (
+            format!("{left_magenta}{}", reach("blue_column", "magenta_column")),
+            "the left hand cannot reach for `magenta_column`: the left hand holds it already",
+        ),
+        (
+            format!("{left_magenta}{}", reach("magenta_column", "green_column")),
+            "the right hand cannot reach for `magenta_column`: the left hand holds it",
+        ),
+        (
+            format!("{left_magenta}{}", reach("blue_column", "green_column")),
+            "the left hand cannot reach for `green_column`: the left hand holds `magenta_column`",
+        ),
+    ];
+    for (movements, message) in cases {
+        let e = plan_text(&scene_with(&movements)).unwrap_err();
+        assert!(
+            e.contains("movement 2 (`both hands reach`)") && e.contains(message),
+            "{e}"
+        );
+    }
 }

@@ -289,6 +289,10 @@ pub(crate) struct Mov {
     /// A movement of both arms (issue 16): the segments of the second moving arm (the
     /// "idle" one of the fields above, whose `idle` posture is then its start).
     pub second: Option<Vec<Seg>>,
+    /// The object the movement is about (`object`): in a grasp, the moving hand's.
+    pub object: Option<String>,
+    /// In a reach of both hands, the object the second hand grasps (`second.object`).
+    pub second_object: Option<String>,
 }
 
 impl Mov {
@@ -404,6 +408,8 @@ impl Mov {
             },
             scene,
             second,
+            object: m.object.clone(),
+            second_object: m.second.as_ref().and_then(|s| s.object.clone()),
         })
     }
 
@@ -426,6 +432,8 @@ impl Mov {
             idle_carried_reason: None,
             scene: self.scene.clone(),
             second: Some(self.segs.clone()),
+            object: self.second_object.clone(),
+            second_object: self.object.clone(),
         })
     }
 

@@ -1,7 +1,7 @@
 //! The scenario file as written (serde) and its conversion, value by value, into the
 //! validated types of [`super`].
 
-use super::{Face, Grip, MovementKind, MovementSpec, Roles, SceneObject};
+use super::{Face, Goal, Grip, MovementKind, MovementSpec, Roles, SceneObject};
 use crate::problems::PlannerSettings;
 use robot_model::{Arm, Robot, Solid, SolidKind};
 use serde::Deserialize;
@@ -144,6 +144,22 @@ pub(super) struct RawMovement {
     pub(super) support: Option<String>,
     #[serde(default)]
     pub(super) roles: Option<RawRoles>,
+    /// A reach of both hands (issue 16): the right hand's goal.
+    #[serde(default)]
+    pub(super) right: Option<RawGoal>,
+    /// A reach of both hands: the left hand's goal.
+    #[serde(default)]
+    pub(super) left: Option<RawGoal>,
+}
+
+/// One hand's goal in a reach of both hands: `{ object = "...", grip = { ... } }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawGoal {
+    #[serde(default)]
+    pub(super) object: Option<String>,
+    #[serde(default)]
+    pub(super) grip: Option<RawGrip>,
 }
 
 /// The roles of the two hands in a movement of both arms (issue 16).
@@ -322,14 +338,30 @@ pub(super) fn movement(
             "applies to a movement of both arms (`arm = \"both\"`) only".into(),
         ));
     }
-    if arm.is_none() && !matches!(m.kind.as_str(), "hand_over" | "transport") {
+    if arm.is_none()
+        && !matches!(
+            m.kind.as_str(),
+            "hand_over" | "transport" | "reach_to_grasp"
+        )
+    {
         return Err(err(
             "kind",
             format!(
-                "`{}` with `arm = \"both\"`: the movements of both arms at once are `hand_over` and `transport`",
+                "`{}` with `arm = \"both\"`: the movements of both arms at once are `reach_to_grasp`, `hand_over` and `transport`",
                 m.kind
             ),
         ));
+    }
+    // Per-hand goals belong to a reach of both hands only.
+    let reach_both = arm.is_none() && m.kind == "reach_to_grasp";
+    for (field, goal) in [("right", &m.right), ("left", &m.left)] {
+        if goal.is_some() && !reach_both {
+            return Err(err(
+                field,
+                "is a hand's goal: it applies to a `reach_to_grasp` with `arm = \"both\"` only"
+                    .into(),
+            ));
+        }
     }
     let roles = roles(m.roles.as_ref())?;
     let object = || -> Result<String, (String, String)> {
@@ -365,6 +397,50 @@ pub(super) fn movement(
         grip_of(g, "grip", obj, robot, &m.name)
     };
     let kind = match m.kind.as_str() {
+        "reach_to_grasp" if reach_both => {
+            for (field, given) in [("object", m.object.is_some()), ("grip", m.grip.is_some())] {
+                if given {
+                    return Err(err(
+                        field,
+                        format!("a reach of both hands gives each hand's goal in `right` and `left` (`{{ object = ..., grip = ... }}`), not one `{field}`"),
+                    ));
+                }
+            }
+            let goal = |side: &str, g: &Option<RawGoal>| -> Result<Goal, (String, String)> {
+                let g = g.as_ref().ok_or_else(|| {
+                    err(
+                        side,
+                        format!("missing: a reach of both hands gives each hand's goal (`{side} = {{ object = ..., grip = ... }}`)"),
+                    )
+                })?;
+                let f = |sub: &str| format!("{side}.{sub}");
+                let name = g
+                    .object
+                    .clone()
+                    .ok_or_else(|| err(&f("object"), "missing".into()))?;
+                let obj = objects
+                    .iter()
+                    .find(|o| o.name == name)
+                    .ok_or_else(|| err(&f("object"), format!("unknown object `{name}`")))?;
+                let raw_grip = g
+                    .grip
+                    .as_ref()
+                    .ok_or_else(|| err(&f("grip"), "missing".into()))?;
+                // `grip_of` names the object itself where the grip cannot hold it.
+                let grip = grip_of(raw_grip, &f("grip"), obj, robot, &m.name).map_err(|(fld, msg)| {
+                    if fld == "object" {
+                        (f("object"), msg)
+                    } else {
+                        (fld, msg)
+                    }
+                })?;
+                Ok(Goal { object: name, grip })
+            };
+            MovementKind::ReachBoth {
+                right: goal("right", &m.right)?,
+                left: goal("left", &m.left)?,
+            }
+        }
         "reach_to_grasp" => {
             let name = object()?;
             let grip = grip("missing", &name)?;
@@ -407,7 +483,7 @@ pub(super) fn movement(
             return Err(err(
                 "kind",
                 format!(
-                "`{other}` is not one of reach_to_grasp, transport, transport_place, return_home (one arm), hand_over (both arms)"
+                "`{other}` is not one of reach_to_grasp, transport, transport_place, return_home (one arm), reach_to_grasp, hand_over, transport (both arms)"
             ),
             ))
         }

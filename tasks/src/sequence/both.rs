@@ -1,5 +1,8 @@
 //! Movements of both arms at once (issue 16): the hand-over in which the hand that holds the
-//! object carries it to the meeting point while the other hand reaches for it there.
+//! object carries it to the meeting point while the other hand reaches for it there; the
+//! carry of an object both hands hold; the reach in which both hands grasp at once, each its
+//! own goal (two objects, or one with both hands), each hand's contact schedule against its
+//! own object in the joint bounce problem.
 //!
 //! Both arms move during one interval `T_d` with the same time law (the paper's eqs. 3 to 5
 //! with one `t_b`), so they start and stop together. The problems are the two one-arm problems
@@ -30,7 +33,7 @@ use crate::problems::{
     add_bounce_arm_with, add_final_arm, sample_margins, ArmSetting, OtherArm, SampleMargins,
     TargetClearance,
 };
-use crate::scenario::{Grip, MovementSpec, Roles};
+use crate::scenario::{Goal, Grip, MovementSpec, Roles};
 use crate::trajectory::sample_postures;
 use crate::PlanError;
 use autodiff::Scalar;
@@ -257,8 +260,11 @@ impl Planner<'_> {
     }
 
     /// The joint bounce problem of `parts` (right, left) towards `thetaf`, `free` giving each
-    /// arm's hand a bounce posture, with the rows and terms of `extra`; solved through its
-    /// relaxation. Returns each arm's bounce variables.
+    /// arm's hand a bounce posture, `targets` each hand's static target with its contact
+    /// schedule (a reach of both hands; none where a hand grasps nothing in the scene), with
+    /// the rows and terms of `extra`; solved through its relaxation. Returns each arm's bounce
+    /// variables.
+    #[allow(clippy::too_many_arguments)]
     fn joint_bounce(
         &mut self,
         name: &str,
@@ -266,6 +272,7 @@ impl Planner<'_> {
         thetaf: &[[f64; N_JOINTS]; 2],
         free: [bool; 2],
         factor: &dyn Fn(Arm) -> f64,
+        targets: [Option<&TargetClearance>; 2],
         extra: &Extra<'_>,
     ) -> Result<([Vec<f64>; 2], ProblemOut), PlanError> {
         let sc = self.sc;
@@ -288,7 +295,7 @@ impl Planner<'_> {
                     &setting(k, false),
                     &thetaf[k],
                     free[k],
-                    None,
+                    targets[k],
                     settings,
                     xk,
                 )
@@ -306,7 +313,7 @@ impl Planner<'_> {
                     &setting(k, relaxed),
                     &thetaf[k],
                     free[k],
-                    None,
+                    targets[k],
                     settings,
                     None,
                     Some(&margins[k]),
@@ -419,6 +426,7 @@ impl Planner<'_> {
                 arm: other(first).key().to_string(),
                 segments: vec![segs[o].clone()],
                 hand_path: path(o),
+                object: None,
             }),
             right: to_vec(&samples[0]),
             left: to_vec(&samples[1]),
@@ -556,6 +564,7 @@ impl Planner<'_> {
             &thetaf,
             free,
             &factor,
+            [None, None],
             &extra,
         )?;
         // The world after: both hands hold the object at the meeting point.
@@ -676,6 +685,7 @@ impl Planner<'_> {
             &thetaf,
             [false, false],
             &factor,
+            [None, None],
             &extra,
         )?;
         world.objects[oi].object.shape.centre = to;
@@ -695,6 +705,149 @@ impl Planner<'_> {
             vec![(obj.name.clone(), "carried".into())],
             vec![row_a, row_b],
         ))
+    }
+
+    /// Both hands reach and grasp at once, each its own goal (issue 16): two objects, or one
+    /// object with both hands. Each arm's part has its own pose target; each arm's obstacles
+    /// leave out only the object its own hand grasps (the other hand's goal stays an obstacle
+    /// of this arm), which its contact schedule measures instead, in the joint bounce problem
+    /// with both hands free (9 + 9 variables). Afterwards each hand holds its object.
+    pub(super) fn reach_both(
+        &mut self,
+        index: usize,
+        mv: &MovementSpec,
+        world: &mut World,
+        goals: [&Goal; 2],
+        roles: Roles,
+    ) -> Result<MovementOut, PlanError> {
+        let sc = self.sc;
+        let (settings, robot) = (&sc.settings, &sc.robot);
+        let arms = [Arm::Right, Arm::Left];
+        let mut ois = [0; 2];
+        for (k, (arm, goal)) in arms.into_iter().zip(goals).enumerate() {
+            let object = &goal.object;
+            let fail = |message: String| PlanError::ReachBoth {
+                movement: index,
+                name: mv.name.clone(),
+                hand: arm.key(),
+                object: object.clone(),
+                message,
+            };
+            let oi = world.find(object).ok_or_else(|| PlanError::UnknownObject {
+                movement: index,
+                object: object.clone(),
+            })?;
+            let holds = &world.objects[oi].holds;
+            if holds.iter().any(|h| h.arm == arm) {
+                return Err(fail(format!("the {} hand holds it already", arm.key())));
+            }
+            if holds.iter().any(|h| h.arm == other(arm)) {
+                return Err(fail(format!(
+                    "the {} hand holds it (a hand-over is `kind = \"hand_over\"`)",
+                    other(arm).key()
+                )));
+            }
+            ois[k] = oi;
+        }
+        // Then the hands: each reaches empty.
+        for (arm, goal) in arms.into_iter().zip(goals) {
+            if let Some(&i) = world.held_by(arm).first() {
+                return Err(PlanError::ReachBoth {
+                    movement: index,
+                    name: mv.name.clone(),
+                    hand: arm.key(),
+                    object: goal.object.clone(),
+                    message: format!(
+                        "the {} hand holds `{}`: a hand that reaches is empty",
+                        arm.key(),
+                        world.objects[i].object.name
+                    ),
+                });
+            }
+        }
+        let objs = ois.map(|i| world.objects[i].object.clone());
+        let factor = move |arm: Arm| roles.factor(arm);
+        let scene_now = scene_of(world);
+        // Each arm's setting without the other arm (its rows are the joint family `arms`) and
+        // without its own goal, which the arm's target rows measure.
+        let mut parts = Vec::new();
+        for (k, arm) in arms.into_iter().enumerate() {
+            let mut setting =
+                self.setting(world, arm, &[ois[k]], &scaled(&sc.costs_final, factor(arm)));
+            setting.other = OtherArm::default();
+            let (obj, grip) = (&objs[k], goals[k].grip);
+            let theta9 = robot
+                .hand
+                .grip_theta_from_diameter(grip.aperture(obj).ok_or_else(|| {
+                    PlanError::NotGraspable {
+                        object: obj.name.clone(),
+                    }
+                })?)?;
+            let target =
+                self.pose_target(obj, obj.shape.centre, grip, [0.0, theta9, theta9, theta9])?;
+            parts.push(Part {
+                arm,
+                setting,
+                target,
+            });
+        }
+        let (thetaf, row_a) = self.joint_final(&format!("P{index}a"), &parts)?;
+        let (ends, way) = self.ways(&parts, &thetaf);
+        let n_t = settings.n_t;
+        let targets = objs
+            .clone()
+            .map(|o| TargetClearance::grasp(o.shape.clone(), settings));
+        let extra = |m: &mut Model, vars: &[(Vars, Arc<ArmKin>)], _relaxed: bool| {
+            add_synchrony(m, vars, n_t, ends, way, roles.synchrony)
+        };
+        let (xb, row_b) = self.joint_bounce(
+            &format!("P{index}b"),
+            &parts,
+            &thetaf,
+            [true, true],
+            &factor,
+            [Some(&targets[0]), Some(&targets[1])],
+            &extra,
+        )?;
+        // The world after: each hand holds its object where it stands.
+        for (k, arm) in arms.into_iter().enumerate() {
+            let obj = &objs[k];
+            let frame7 = robot.arm(arm).forward(&thetaf[k]).frames[7];
+            let spheres = carried_spheres(obj, obj.shape.centre, &frame7)?;
+            world.objects[ois[k]].holds.push(Hold {
+                arm,
+                grip: goals[k].grip,
+                spheres,
+            });
+        }
+        world.posture[slot(Arm::Right)] = thetaf[0];
+        world.posture[slot(Arm::Left)] = thetaf[1];
+        let mut exempt = vec![(objs[0].name.clone(), "grasped".to_string())];
+        if objs[1].name != objs[0].name {
+            exempt.push((objs[1].name.clone(), "grasped".into()));
+        }
+        // The right hand's data in the movement's own fields, the left's in `second`, with
+        // the object it grasps; neither hand carries anything during the reach.
+        let mut out = self.both_out(
+            index,
+            mv,
+            "reach_to_grasp",
+            Arm::Right,
+            &parts,
+            &thetaf,
+            &xb,
+            world,
+            scene_now,
+            &objs[0].name,
+            exempt,
+            vec![row_a, row_b],
+        );
+        out.carried = None;
+        out.idle_carried = None;
+        if let Some(second) = out.second.as_mut() {
+            second.object = Some(objs[1].name.clone());
+        }
+        Ok(out)
     }
 
     /// Each hand's palm point at its end and the length of its straight way (right, left).
