@@ -468,6 +468,18 @@ to = [430.0, -620.0, -330.0]
     assert_eq!(c.contact.as_ref().unwrap().object, "blue_column");
     assert_eq!(c.second_contact.as_ref().unwrap().object, "magenta_column");
     assert!(!c.second_contact.as_ref().unwrap().touching.is_empty());
+    // A grasped column is exempt for its own hand only: recorded as the left hand's goal, the
+    // blue column leaves the magenta one an obstacle of the left arm, whose fingers are in it.
+    let mut other_goal = p.clone();
+    other_goal.movements[0].second.as_mut().unwrap().object = Some("blue_column".into());
+    let report = check_plan(&other_goal, &robot).unwrap();
+    assert!(
+        report.violations.iter().any(|v| v.movement == 1
+            && v.kind == tasks::check::ViolationKind::Collision
+            && v.what.contains("sphere `left.")
+            && v.what.contains("into `magenta_column`")),
+        "{report}"
+    );
     // A left hand that ends 0.1 rad of its wrist away misses its column.
     let mut bad = p.clone();
     bad.movements[0].second.as_mut().unwrap().segments[0].thetaf[5] += 0.1;
