@@ -29,6 +29,8 @@ done
 # Issue 16: the same task with the hand-over made by both arms at once (joint problems).
 for r in $(seq 1 "$REPS"); do
   "$BIN" plan scenarios/toy-vehicle-both.toml --out "$TMP/both$r" > /dev/null 2>&1
+  # Issue 16: both hands pinch the base and carry it (box grips, a held box).
+  "$BIN" plan scenarios/toy-vehicle-base.toml --out "$TMP/base$r" > /dev/null 2>&1
 done
 cargo bench -q -p autodiff --bench block -- --warm-up-time 1 --measurement-time 3 2>/dev/null \
   | grep -E "^dh_chain|time:" > "$TMP/block.txt" || true
@@ -81,21 +83,31 @@ for name, qs in new.items():
 print("\n**Whole plan (sum of the solves): %.3f s with the default (median of %d; min %.3f, max %.3f), %.2f s with Ipopt (median of %d): %.0f times faster.**\n" % (
     med(tn), reps, min(tn), max(tn), med(to), ireps, med(to) / med(tn)))
 print("`bimanual check` on the default plan: `%s`\n" % rd("check.txt").splitlines()[-1])
-both = load("both", reps)
-print(f"## The hand-over by both arms at once (issue 16; `scenarios/toy-vehicle-both.toml`, default path, median of {reps} plans)\n")
-print("P2a, P2b (the hand-over) and P3a, P3b (the two-handed carry) are the joint problems of both arms; the other movements are one arm's.\n")
-print("| problem | N | M | objective | starts (chosen) | iter | time_s | KKT |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|")
-tb_ = [0.0] * reps
-for name, qs in both.items():
-    for i, q in enumerate(qs): tb_[i] += q["time_s"]
-    s = qs[0].get("search")
-    st = "-" if not s else ("1 (lower bound)" if s["at_lower_bound"] else "%d (%d)" % (s["starts"], s["chosen"]))
-    kkt = qs[0].get("kkt_residual")
-    print("| %s | %d | %d | %.8f | %s | %s | %.3f | %s |" % (
-        name, qs[0]["n"], qs[0]["m"], qs[0]["objective"], st, qs[0]["iterations"],
-        med([q["time_s"] for q in qs]), "%.1e" % kkt if kkt is not None else "-"))
-print("\n**Whole plan (sum of the solves): %.3f s (median of %d) against %.3f s for the one-arm-at-a-time task.**\n" % (med(tb_), reps, med(tn)))
+def joint_table(key, title, intro, against):
+    rows = load(key, reps)
+    print(title + "\n")
+    print(intro + "\n")
+    print("| problem | N | M | objective | starts (chosen) | iter | time_s | KKT |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    tot = [0.0] * reps
+    for name, qs in rows.items():
+        for i, q in enumerate(qs): tot[i] += q["time_s"]
+        s = qs[0].get("search")
+        st = "-" if not s else ("1 (lower bound)" if s["at_lower_bound"] else "%d (%d)" % (s["starts"], s["chosen"]))
+        kkt = qs[0].get("kkt_residual")
+        print("| %s | %d | %d | %.8f | %s | %s | %.3f | %s |" % (
+            name, qs[0]["n"], qs[0]["m"], qs[0]["objective"], st, qs[0]["iterations"],
+            med([q["time_s"] for q in qs]), "%.1e" % kkt if kkt is not None else "-"))
+    if rows:
+        print("\n**Whole plan (sum of the solves): %.3f s (median of %d)%s.**\n" % (med(tot), reps, against))
+    else:
+        print("\n(no plan)\n")
+joint_table("both", f"## The hand-over by both arms at once (issue 16; `scenarios/toy-vehicle-both.toml`, default path, median of {reps} plans)",
+    "P2a, P2b (the hand-over) and P3a, P3b (the two-handed carry) are the joint problems of both arms; the other movements are one arm's.",
+    " against %.3f s for the one-arm-at-a-time task" % med(tn))
+joint_table("base", f"## Both hands pinch the base and carry it (issue 16; `scenarios/toy-vehicle-base.toml`, default path, median of {reps} plans)",
+    "P1a, P1b (both hands reach and pinch the base's opposite edges) and P2a, P2b (they lift it off its stand together, a held box of 16 covering spheres) are joint problems of both arms.",
+    "")
 print("## Scaling of movement 1's bounce problem (P1b) with the default path\n")
 print("N_T rows first (the scene's own obstacles), then extra obstacles at N_T = 20 (balls out of reach: their rows are all inactive but evaluated). Median of 3 plans of movement 1.\n")
 print(rd("scale.md") + "\n")

@@ -1,7 +1,9 @@
 //! Issue 16: grips on boxes. A hand pinches the toy vehicle's base (a plate of 500 x 500 x 30
 //! mm on a stand) across its thickness from one side and lifts it off the stand; `check`
 //! passes the plan and refuses one whose hand is turned off the grip; an independent
-//! computation follows the held plate along the lift; bad grips name their field.
+//! computation follows the held plate along the lift; bad grips name their field. Both hands
+//! pinch the base on opposite sides at once and carry it together
+//! (`scenarios/toy-vehicle-base.toml`).
 #![allow(clippy::unwrap_used)]
 
 use robot_model::{convex, Arm, PreparedSolid, SolidKind};
@@ -261,5 +263,157 @@ fn bad_box_grips_name_their_field() {
     for (grip, object, field, message) in cases {
         let (f, m) = invalid(&reach(grip, object));
         assert_eq!((f.as_str(), m.as_str()), (field, message), "{grip}");
+    }
+}
+
+/// `scenarios/toy-vehicle-base.toml`: both hands pinch the base's opposite edges at once and
+/// carry it together.
+fn base_plan() -> &'static (Scenario, Plan) {
+    static PLAN: OnceLock<(Scenario, Plan)> = OnceLock::new();
+    PLAN.get_or_init(|| {
+        let path = root().join("scenarios/toy-vehicle-base.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let sc = Scenario::from_str_at(&text, "toy-vehicle-base.toml", None).unwrap();
+        let p = plan_of(&text);
+        (sc, p)
+    })
+}
+
+#[test]
+fn both_hands_pinch_the_base_on_opposite_sides_and_carry_it_together() {
+    let (sc, p) = base_plan();
+    let sizes: Vec<(String, usize)> = p
+        .movements
+        .iter()
+        .flat_map(|m| m.problems.iter().map(|q| (q.name.clone(), q.n)))
+        .collect();
+    let want: Vec<(String, usize)> = [("P1a", 14), ("P1b", 18), ("P2a", 14), ("P2b", 14)]
+        .iter()
+        .map(|(a, n)| (a.to_string(), *n))
+        .collect();
+    assert_eq!(sizes, want);
+    for m in &p.movements {
+        for pr in &m.problems {
+            assert_eq!(pr.status, "optimal", "{} {}", m.name, pr.name);
+        }
+    }
+    let report = check_plan(p, &sc.robot).unwrap();
+    assert!(report.passed(), "{report}");
+    // The optima as recorded (no worse than the golden file).
+    let golden =
+        tasks::io::read_golden(root().join("scenarios/toy-vehicle-base.golden.json")).unwrap();
+    let r = tasks::regress::compare(&golden, p);
+    assert!(r.passed(), "{r}");
+    assert_eq!(r.rows.len(), 4);
+
+    // Independently, at the end of the reach: each hand's z7 points into the base from its
+    // side (+y for the right hand, -y for the left), x7 along the edge, within 2 degrees.
+    let reach = &p.movements[0];
+    let second = reach.second.as_ref().unwrap();
+    assert_eq!((reach.arm.as_str(), second.arm.as_str()), ("right", "left"));
+    let deg = |a: [f64; 3], b: [f64; 3]| {
+        (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
+    };
+    for (arm, seg, z7, x7) in [
+        (
+            Arm::Right,
+            &reach.segments[0],
+            [0.0, 1.0, 0.0],
+            [-1.0, 0.0, 0.0],
+        ),
+        (
+            Arm::Left,
+            &second.segments[0],
+            [0.0, -1.0, 0.0],
+            [1.0, 0.0, 0.0],
+        ),
+    ] {
+        let f7 = sc.robot.arm(arm).forward(&arr(&seg.thetaf)).frames[7];
+        assert!(
+            deg(f7.z, z7) < 2.0 && deg(f7.x, x7) < 2.0,
+            "{arm:?}: {f7:?}"
+        );
+    }
+
+    // Along the carry at 40 times the planning resolution: the plate as the right hand holds
+    // it and as the left hand holds it stays one plate (centres within 2 mm, axes within 2
+    // degrees), never enters the stand, and ends with its centre at `to`.
+    let carry = &p.movements[1];
+    let second = carry.second.as_ref().unwrap();
+    let held_r = carry.carried.as_ref().unwrap().held_box.as_ref().unwrap();
+    let held_l = carry
+        .idle_carried
+        .as_ref()
+        .unwrap()
+        .held_box
+        .as_ref()
+        .unwrap();
+    let stand = sc
+        .objects
+        .iter()
+        .find(|o| o.name == "stand")
+        .unwrap()
+        .shape
+        .prepared();
+    let taus: Vec<f64> = (0..=480).map(|i| i as f64 / 480.0).collect();
+    let along = |seg: &tasks::plan::SegmentOut| {
+        let q0 = arr(&seg.theta0);
+        sample_postures(
+            &q0,
+            &arr(&seg.thetaf),
+            &seg.thetab.as_deref().map_or(q0, arr),
+            seg.tb,
+            &taus,
+        )
+    };
+    let plate = |f7: &robot_model::Frame<f64>, h: &tasks::plan::HeldBoxOut| {
+        let cols: [[f64; 3]; 3] = std::array::from_fn(|j| f7.rotate_f64(h.axes[j]));
+        PreparedSolid {
+            kind: SolidKind::Box { half: h.half },
+            centre: f7.apply_f64(h.centre),
+            rotation: std::array::from_fn(|i| [cols[0][i], cols[1][i], cols[2][i]]),
+        }
+    };
+    let (qr, ql) = (along(&carry.segments[0]), along(&second.segments[0]));
+    let (mut apart, mut turned, mut least) = (0.0f64, 0.0f64, f64::INFINITY);
+    let mut last = None;
+    for (a, b) in qr.iter().zip(&ql) {
+        let pr = plate(&sc.robot.arm(Arm::Right).forward(a).frames[7], held_r);
+        let pl = plate(&sc.robot.arm(Arm::Left).forward(b).frames[7], held_l);
+        let d = (0..3)
+            .map(|i| (pr.centre[i] - pl.centre[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        apart = apart.max(d);
+        for j in [0, 2] {
+            let (u, v) = (
+                [pr.rotation[0][j], pr.rotation[1][j], pr.rotation[2][j]],
+                [pl.rotation[0][j], pl.rotation[1][j], pl.rotation[2][j]],
+            );
+            turned = turned.max(deg(u, v));
+        }
+        least = least.min(convex::clearance(&pr, &stand).clearance);
+        last = Some(pr);
+    }
+    assert!(
+        apart <= 2.0 + 1e-6,
+        "the two hands' plates {apart} mm apart"
+    );
+    assert!(
+        turned <= 2.0 + 1e-6,
+        "the two hands' plates {turned} degrees apart"
+    );
+    assert!(
+        least >= -1e-6,
+        "the plate enters the stand by {} mm",
+        -least
+    );
+    let to = [500.0, 25.0, -300.0];
+    let end = last.unwrap();
+    for (got, want) in end.centre.iter().zip(to) {
+        assert!((got - want).abs() < 1.0, "{:?}", end.centre);
     }
 }
