@@ -417,3 +417,27 @@ fn both_hands_pinch_the_base_on_opposite_sides_and_carry_it_together() {
         assert!((got - want).abs() < 1.0, "{:?}", end.centre);
     }
 }
+
+/// The exact derivatives of every term and family of the box scene's problems (the pinch's
+/// pose rows with z7, the held plate's table row against the stand's top, its covering
+/// spheres, the lift-off row) against central differences, at each problem's start.
+#[test]
+fn the_box_rows_have_exact_derivatives() {
+    let sc = Scenario::from_str_at(&scene(LIFT), "boxes.toml", None).unwrap();
+    let (checks, error) = tasks::check_terms::check_terms(&sc, &mut Quiet, &mut |_| {}).unwrap();
+    assert!(error.is_none(), "{error:?}");
+    assert_eq!(checks.len(), 4);
+    for c in &checks {
+        assert!(c.passed(), "{}: {}", c.problem, c.lines().join("\n"));
+        let families = c.checks.as_ref().unwrap();
+        assert!(!families.is_empty());
+    }
+    // The rows this issue added are among those checked.
+    let names: Vec<String> = checks
+        .iter()
+        .flat_map(|c| c.checks.as_ref().unwrap().iter().map(|f| f.name.clone()))
+        .collect();
+    for want in ["pose", "lift_off", "target_clearance"] {
+        assert!(names.iter().any(|n| n == want), "{want} in {names:?}");
+    }
+}
