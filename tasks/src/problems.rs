@@ -1618,6 +1618,100 @@ fn row_between(n_t: usize, s: usize, path: &RowPath, need: &mut [f64]) -> (f64, 
     worst
 }
 
+/// One arm of a joint bounce problem (issue 16), for [`arms_margins`]: its setting, final
+/// posture, whether its hand has a bounce posture, and its bounce variables (`None`: the
+/// direct movement, the problem's start).
+pub struct MovingArm<'a> {
+    /// The arm's setting.
+    pub setting: &'a ArmSetting,
+    /// Its final posture.
+    pub thetaf: &'a [f64; N_JOINTS],
+    /// Whether its hand joints have a bounce posture.
+    pub free_hand: bool,
+    /// Its bounce variables.
+    pub x: Option<&'a [f64]>,
+}
+
+/// The margins the rows between two moving arms need between samples (the family `arms` of a
+/// joint bounce problem, issue 16), in `need.other[i][a * 15 + b]` (the right arm's sphere
+/// `a`, the left arm's `b`), and their least slack: as for one arm's rows against the other
+/// arm at rest ([`sample_margins`]), with the two centres' difference as the moving point, its
+/// chord on each grid step and its bow bounded by the sum of the two spheres' bows (the second
+/// derivative of a difference is at most the sum of theirs), the set a point (rolling radius
+/// 0) kept at `r_a + r_b + sample_margin`.
+pub fn arms_margins(arms: [MovingArm<'_>; 2], settings: &PlannerSettings) -> BetweenSamples {
+    let (n_t, s) = (settings.n_t, MARGIN_SUBSTEPS);
+    let motion = arms.map(|a| {
+        let kin = bounce_kin(a.setting, a.thetaf, a.free_hand, settings);
+        let start;
+        let x = match a.x {
+            Some(x) => x,
+            None => {
+                let (lo, hi) = kin.var_bounds(settings.limit_margin);
+                start = kin.start_within(&a.setting.theta0, &lo, &hi);
+                &start
+            }
+        };
+        let radii = kin.radii();
+        (sphere_motion(&kin, x, n_t, settings.timing.tb, s), radii)
+    });
+    let n = robot_model::N_SPHERES;
+    let (mr, rr) = &motion[0];
+    let (ml, rl) = &motion[1];
+    let mut need = SampleMargins {
+        other: vec![vec![0.0; n * n]; n_t + 1],
+        ..SampleMargins::default()
+    };
+    let mut col = vec![0.0; n_t + 1];
+    let mut worst = (f64::INFINITY, ("arms", 0, 0));
+    let grid = mr.centres.len();
+    for a in 0..n {
+        for b in 0..n {
+            let rel: Vec<[f64; 3]> = (0..grid)
+                .map(|j| {
+                    let (p, q) = (mr.centres[j][a], ml.centres[j][b]);
+                    [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
+                })
+                .collect();
+            let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let d: Vec<f64> = rel.iter().map(|v| norm(*v)).collect();
+            let reach = rr[a] + rl[b] + settings.sample_margin;
+            let w = row_between(
+                n_t,
+                s,
+                &RowPath {
+                    d: &d,
+                    reach: &|_| reach,
+                    at: &|_| reach,
+                    row: &|_| reach,
+                    step: &|j| {
+                        let (u, v) = (rel[j], rel[j + 1]);
+                        (
+                            norm([v[0] - u[0], v[1] - u[1], v[2] - u[2]]),
+                            mr.bow[j][a] + ml.bow[j][b],
+                            0.0,
+                        )
+                    },
+                    pointwise: None,
+                },
+                &mut col,
+            );
+            if w.0 < worst.0 {
+                worst = (w.0, ("arms", w.1, a * n + b));
+            }
+            for (i, v) in col.iter_mut().enumerate() {
+                need.other[i][a * n + b] = *v;
+                *v = 0.0;
+            }
+        }
+    }
+    BetweenSamples {
+        need,
+        slack: worst.0,
+        worst: worst.1,
+    }
+}
+
 /// The margins a bounce problem's rows need at the movement with bounce variables `x` (`None`:
 /// the problem's start, the direct movement), and whether its spheres keep their rows'
 /// clearance between the samples (`docs/geometry.md`, "Between samples"): the torso, table,

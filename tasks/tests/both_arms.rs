@@ -616,3 +616,125 @@ fn bad_reaches_of_both_hands_name_the_field() {
         );
     }
 }
+
+/// The margins between samples of the rows between two moving arms (`arms` in the joint bounce
+/// problem): along the hand-over's trajectories (the hands meet), the least slack the bound
+/// guarantees is a lower bound of the true least gap between the two arms' spheres, sampled 20
+/// times finer than the planner's grid; where the bound finds no dip, no margin is asked, and
+/// rows that ask for more than it guarantees get a margin that covers the dip.
+#[test]
+fn the_margins_between_two_moving_arms_bound_their_gap() {
+    use tasks::problems::{arms_margins, ArmSetting, MovingArm, OtherArm, PlannerSettings};
+    let p = the_plan();
+    let sc = Scenario::from_str_at(&scenario_text(), "both.toml", None).unwrap();
+    let robot = &sc.robot;
+    let m2 = &p.movements[1];
+    let second = m2.second.as_ref().unwrap();
+    let (sr, sl) = (&m2.segments[0], &second.segments[0]);
+    let setting = |arm: robot_model::Arm, seg: &tasks::plan::SegmentOut| ArmSetting {
+        arm: robot.arm(arm).clone(),
+        theta0: arr(&seg.theta0),
+        carried: None,
+        obstacles: Vec::new(),
+        other: OtherArm::default(),
+        costs: Vec::new(),
+        relaxed: false,
+    };
+    let (set_r, set_l) = (
+        setting(robot_model::Arm::Right, sr),
+        setting(robot_model::Arm::Left, sl),
+    );
+    let (fr, fl) = (arr(&sr.thetaf), arr(&sl.thetaf));
+    // The receiving (right) hand has a bounce posture of its own (9 variables), the giver 7.
+    let br = sr.thetab.as_ref().unwrap();
+    let bl = sl.thetab.as_ref().unwrap();
+    let xr: Vec<f64> = br[..7].iter().chain(&br[7..9]).copied().collect();
+    let xl: Vec<f64> = bl[..7].to_vec();
+    let settings = PlannerSettings {
+        n_t: sc.settings.n_t,
+        ..PlannerSettings::default()
+    };
+    let b = arms_margins(
+        [
+            MovingArm {
+                setting: &set_r,
+                thetaf: &fr,
+                free_hand: true,
+                x: Some(&xr),
+            },
+            MovingArm {
+                setting: &set_l,
+                thetaf: &fl,
+                free_hand: false,
+                x: Some(&xl),
+            },
+        ],
+        &settings,
+    );
+    // The true least gap over the intervals the bound judges (the first and last are judged
+    // at the grid points only), 400 points per interval.
+    let n_t = settings.n_t;
+    let per = 400;
+    let taus: Vec<f64> = (per..=(n_t - 1) * per)
+        .map(|i| i as f64 / (n_t * per) as f64)
+        .collect();
+    let (qr, ql) = (along(sr, &taus), along(sl, &taus));
+    let mut gap = f64::INFINITY;
+    for (a, c) in qr.iter().zip(&ql) {
+        let (pa, pb) = (robot.right.forward(a), robot.left.forward(c));
+        for k in 0..15 {
+            for j in 0..15 {
+                let d = (0..3)
+                    .map(|i| (pa.spheres[k][i] - pb.spheres[j][i]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                gap = gap.min(d - pa.radii[k] - pb.radii[j]);
+            }
+        }
+    }
+    let slack = b.slack + settings.sample_margin;
+    assert!(
+        slack <= gap + 1e-9,
+        "bound {slack} above the true gap {gap}"
+    );
+    // The arms stay about 80 mm apart: no row dips, no margin is asked.
+    assert!(b.slack > 0.0, "{}", b.slack);
+    assert!(b.need.other.iter().flatten().all(|&v| v == 0.0));
+    // Rows asking for more than the bound guarantees (a user margin just below the least
+    // slack): the dip is found, and the margin asked at the interval's samples covers it.
+    let ask = slack + 1.0;
+    let tight = PlannerSettings {
+        sample_margin: ask,
+        ..settings.clone()
+    };
+    let arms = |set: &PlannerSettings| {
+        arms_margins(
+            [
+                MovingArm {
+                    setting: &set_r,
+                    thetaf: &fr,
+                    free_hand: true,
+                    x: Some(&xr),
+                },
+                MovingArm {
+                    setting: &set_l,
+                    thetaf: &fl,
+                    free_hand: false,
+                    x: Some(&xl),
+                },
+            ],
+            set,
+        )
+    };
+    let t = arms(&tight);
+    assert!(
+        (t.slack - (slack - ask)).abs() < 1e-9,
+        "{} {}",
+        t.slack,
+        slack - ask
+    );
+    let (_, i, r) = t.worst;
+    assert_eq!(t.worst.0, "arms");
+    let asked = t.need.other[i][r].max(t.need.other[i + 1][r]);
+    assert!(asked >= 1.0, "margin {asked} at interval {i}, pair {r}");
+}

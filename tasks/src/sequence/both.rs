@@ -63,6 +63,9 @@ struct ArmsRows {
     /// by the target rows of the hand that grasps it, or by each arm's own rows).
     spheres: usize,
     margin: f64,
+    /// The between-samples margins (mm), `[i][a * spheres + b]` ([`crate::problems::arms_margins`]);
+    /// empty: none.
+    between: Vec<Vec<f64>>,
 }
 
 impl Block for ArmsRows {
@@ -80,7 +83,8 @@ impl Block for ArmsRows {
                     pr[a][1] - pl[b][1],
                     pr[a][2] - pl[b][2],
                 ];
-                out[a * n + b] = -(dot(d, d)).sqrt() + (rr[a] + rl[b] + self.margin);
+                let between = crate::problems::margin_at(&self.between, i, a * n + b);
+                out[a * n + b] = -(dot(d, d)).sqrt() + (rr[a] + rl[b] + self.margin + between);
             }
         }
     }
@@ -245,7 +249,7 @@ impl Planner<'_> {
                 vars.push(add_final_arm(&mut m, name, robot, &s, &p.target, ps)?);
             }
             m.set_prefix("");
-            add_arms_rows(&mut m, &vars, IndexSet::scalar(), 0.0)?;
+            add_arms_rows(&mut m, &vars, IndexSet::scalar(), 0.0, Vec::new())?;
             Ok(m.compile()?)
         };
         let (p, q) = (build(false)?, build(true)?);
@@ -283,25 +287,39 @@ impl Planner<'_> {
             ..parts[k].setting.clone()
         };
         let n_first = if free[0] { 9 } else { 7 };
-        // Between samples (issue 11, section 3), each arm's rows against the torso, the table
-        // and the obstacles: the margins of the direct movements first, raised while an answer
-        // needs more (as `Planner::solve_bounce` does for one arm). The rows between the two
-        // arms and against the object in the other hand have none; `check` judges them.
-        let margins_at = |x: Option<&[f64]>| -> [crate::problems::BetweenSamples; 2] {
-            std::array::from_fn(|k| {
-                let xk = x.map(|x| if k == 0 { &x[..n_first] } else { &x[n_first..] });
+        // Between samples (issue 11, section 3), each arm's rows against the torso, the table,
+        // the obstacles and its own target, and the rows between the two moving arms (the
+        // third entry, `arms_margins`): the margins of the direct movements first, raised while
+        // an answer needs more (as `Planner::solve_bounce` does for one arm). The rows against
+        // the object in the other hand (`target_clearance` of a hand-over, `held_together`)
+        // have none; `check` judges them.
+        let settings_b: [ArmSetting; 2] = std::array::from_fn(|k| setting(k, false));
+        let margins_at = |x: Option<&[f64]>| -> [crate::problems::BetweenSamples; 3] {
+            let xk = |k: usize| x.map(|x| if k == 0 { &x[..n_first] } else { &x[n_first..] });
+            let arm = |k: usize| {
                 sample_margins(
                     robot,
-                    &setting(k, false),
+                    &settings_b[k],
                     &thetaf[k],
                     free[k],
                     targets[k],
                     settings,
-                    xk,
+                    xk(k),
                 )
-            })
+            };
+            let moving = |k: usize| crate::problems::MovingArm {
+                setting: &settings_b[k],
+                thetaf: &thetaf[k],
+                free_hand: free[k],
+                x: xk(k),
+            };
+            [
+                arm(0),
+                arm(1),
+                crate::problems::arms_margins([moving(0), moving(1)], settings),
+            ]
         };
-        let build = |relaxed: bool, margins: &[SampleMargins; 2]| -> Result<Problem, PlanError> {
+        let build = |relaxed: bool, margins: &[SampleMargins; 3]| -> Result<Problem, PlanError> {
             let mut m = Model::new(name);
             let mut vars: Vec<(Vars, Arc<ArmKin>)> = Vec::new();
             for (k, p) in parts.iter().enumerate() {
@@ -325,6 +343,7 @@ impl Planner<'_> {
                 &vars,
                 IndexSet::range("i", 1..=settings.n_t),
                 settings.sample_margin,
+                margins[2].other.clone(),
             )?;
             extra(&mut m, &vars, relaxed)?;
             Ok(m.compile()?)
@@ -911,6 +930,7 @@ fn add_arms_rows(
     vars: &[(Vars, Arc<ArmKin>)],
     blocks: IndexSet,
     margin: f64,
+    between: Vec<Vec<f64>>,
 ) -> Result<(), PlanError> {
     let names: Vec<String> = crate::kin::SPHERE_NAMES
         .iter()
@@ -930,6 +950,7 @@ fn add_arms_rows(
             n_right: vars[0].1.n_vars(),
             spheres: N_SPHERES,
             margin,
+            between,
         },
     )
     .block_dims(dims)
