@@ -268,6 +268,7 @@ impl Problem {
         let full = self.full_checked(x)?;
         vals.fill(0.0);
         let (mut local, mut h, mut spread) = (Vec::new(), Vec::new(), Vec::new());
+        let mut nonzero: Vec<usize> = Vec::new();
         let one = [obj_factor];
         let entries = self
             .terms
@@ -298,14 +299,20 @@ impl Problem {
                 local.extend(p.inputs.iter().map(|&v| full[v]));
                 h.clear();
                 h.resize(k * k, 0.0);
+                // Only the rows with a nonzero weight contribute: a block that computes rows
+                // one by one ([`crate::Block::eval_rows`]) evaluates just those (the same sum,
+                // the other rows' terms being exact zeros); most collision rows are inactive.
+                nonzero.clear();
+                nonzero.extend((0..w.len()).filter(|&l| w[l] != 0.0));
+                let wanted = if nonzero.len() < w.len() {
+                    Some(nonzero.as_slice())
+                } else {
+                    p.wanted.as_deref()
+                };
                 guarded(
                     &c.entry.name,
                     || c.block_label(b),
-                    || {
-                        c.entry
-                            .block
-                            .hessian(&p.index, p.wanted.as_deref(), &local, w, &mut h)
-                    },
+                    || c.entry.block.hessian(&p.index, wanted, &local, w, &mut h),
                 )?;
                 let mut id = 0;
                 for a in 0..p.free.len() {

@@ -1019,3 +1019,63 @@ fn a_prefix_lets_one_part_be_declared_twice_under_two_names() {
     // Each part's objective term is its own: (3 - 1)^2 twice.
     assert_eq!(p.objective(&[3.0, 3.0, 0.0]).unwrap(), 8.0);
 }
+
+/// The Hessian of the Lagrangian asks a block only for its rows with a nonzero multiplier
+/// (`Block::eval_rows`), and gives the same values as when every row is computed: the group's
+/// block with `eval_rows` against the same rows in families without it, at multipliers with
+/// zeros.
+#[test]
+fn the_hessian_evaluates_only_the_rows_with_a_multiplier() {
+    let (cg, cs) = (Arc::new(AtomicUsize::new(0)), Arc::new(AtomicUsize::new(0)));
+    let (g, s) = (chain_model(true, &cg), chain_model(false, &cs));
+    let x = [0.3, -0.7, 1.1, 0.4];
+    let nh = g.hessian_structure().0.len();
+    assert_eq!(nh, s.hessian_structure().0.len());
+    // The two problems order their rows differently: match them by label.
+    let label_of = |p: &Problem| (0..p.m()).map(|r| p.row_label(r)).collect::<Vec<_>>();
+    let (lg, ls) = (label_of(&g), label_of(&s));
+    for lam_of in [
+        |r: usize| if r % 4 == 1 { 0.7 + r as f64 } else { 0.0 },
+        |r: usize| if r < 2 { 1.0 } else { 0.0 },
+        |_r: usize| 0.0,
+        |r: usize| 1.0 + r as f64,
+    ] {
+        let lam_g: Vec<f64> = (0..g.m()).map(lam_of).collect();
+        let lam_s: Vec<f64> = ls
+            .iter()
+            .map(|l| lam_g[lg.iter().position(|m| m == l).unwrap()])
+            .collect();
+        cg.store(0, Ordering::Relaxed);
+        let (mut hg, mut hs) = (vec![0.0; nh], vec![0.0; nh]);
+        g.hessian_values(&x, 0.5, &lam_g, &mut hg).unwrap();
+        let calls = cg.load(Ordering::Relaxed);
+        s.hessian_values(&x, 0.5, &lam_s, &mut hs).unwrap();
+        let (rg, cg_) = g.hessian_structure();
+        let (rs, cs_) = s.hessian_structure();
+        for k in 0..nh {
+            let j = (0..nh)
+                .find(|&j| rs[j] == rg[k] && cs_[j] == cg_[k])
+                .unwrap();
+            assert!((hg[k] - hs[j]).abs() <= 1e-12 * (1.0 + hs[j].abs()), "{k}");
+        }
+        // Blocks whose rows all have zero multipliers are skipped; a block with some rows at
+        // zero is asked for its nonzero rows only (eval_rows, counted 1000 a call), one with
+        // every row nonzero for all of them (eval).
+        let block_of = |l: &str| {
+            l.split("i=")
+                .nth(1)
+                .and_then(|t| t[..1].parse::<usize>().ok())
+                .unwrap()
+        };
+        let nonzero_in = |b: usize| {
+            (0..g.m())
+                .filter(|&r| block_of(&lg[r]) == b && lam_g[r] != 0.0)
+                .count()
+        };
+        let partial = (0..3).filter(|&b| (1..3).contains(&nonzero_in(b))).count();
+        let full = (0..3).filter(|&b| nonzero_in(b) == 3).count();
+        assert_eq!(partial > 0, calls >= 1000, "{calls}");
+        assert_eq!(full > 0, calls % 1000 > 0, "{calls}");
+        assert_eq!(partial + full == 0, calls == 0, "{calls}");
+    }
+}

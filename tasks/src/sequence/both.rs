@@ -68,25 +68,43 @@ struct ArmsRows {
     between: Vec<Vec<f64>>,
 }
 
-impl Block for ArmsRows {
-    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
-        let i = index.first().copied().unwrap_or(0);
+impl ArmsRows {
+    /// Rows `rows` (positions `a * spheres + b`) of sample `i` from both arms' spheres.
+    fn write<S: Scalar>(
+        &self,
+        i: usize,
+        x: &[S],
+        rows: impl Iterator<Item = usize>,
+        out: &mut [S],
+    ) {
         let (xr, xl) = x.split_at(self.n_right);
         let pr = self.right.spheres(&self.right.posture(i, xr));
         let pl = self.left.spheres(&self.left.posture(i, xl));
         let (rr, rl) = (self.right.radii(), self.left.radii());
         let n = self.spheres;
-        for a in 0..n {
-            for b in 0..n {
-                let d = [
-                    pr[a][0] - pl[b][0],
-                    pr[a][1] - pl[b][1],
-                    pr[a][2] - pl[b][2],
-                ];
-                let between = crate::problems::margin_at(&self.between, i, a * n + b);
-                out[a * n + b] = -(dot(d, d)).sqrt() + (rr[a] + rl[b] + self.margin + between);
-            }
+        for r in rows {
+            let (a, b) = (r / n, r % n);
+            let d = [
+                pr[a][0] - pl[b][0],
+                pr[a][1] - pl[b][1],
+                pr[a][2] - pl[b][2],
+            ];
+            let between = crate::problems::margin_at(&self.between, i, r);
+            out[r] = -(dot(d, d)).sqrt() + (rr[a] + rl[b] + self.margin + between);
         }
+    }
+}
+
+impl Block for ArmsRows {
+    fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
+        let i = index.first().copied().unwrap_or(0);
+        self.write(i, x, 0..self.spheres * self.spheres, out);
+    }
+
+    /// Only the pairs wanted: a working set, or the Hessian of the rows with a multiplier.
+    fn eval_rows<S: Scalar>(&self, index: &[usize], x: &[S], wanted: &[usize], out: &mut [S]) {
+        let i = index.first().copied().unwrap_or(0);
+        self.write(i, x, wanted.iter().copied(), out);
     }
 }
 
