@@ -1160,28 +1160,11 @@ impl Planner<'_> {
                 .filter(|o| o.holds.is_empty() && o.placed_by != Some(arm))
                 .map(|o| (o.object.name.clone(), o.object.shape.clone()))
                 .partition(|(_, shape)| held.iter().any(|h| rests_on(h, shape)));
-            if let Some(p) = crate::check::deepest_penetration(
-                &robot.torso,
-                robot.table_height,
-                &crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &[]),
-                &supports,
-                &[],
-            ) {
-                return Err(PlanError::RestCollision {
-                    movement: index,
-                    name: mv.name.clone(),
-                    arm: arm.key(),
-                    sphere: p.sphere,
-                    obstacle: p.obstacle,
-                    depth: p.depth,
-                });
-            }
             let (torso, table) = (&robot.torso, robot.table_height);
             // What the arm holds against the table: its lowest point (exact).
-            let frame7 = robot.arm(arm).forward(&world.posture[slot(arm)]).frames[7];
             for i in world.held_by(arm) {
                 if let Some(h) = world.hold(i, arm) {
-                    let c = crate::check::held_above_plane(&h.spheres.solid(&frame7), table);
+                    let c = crate::check::held_above_plane(&h.spheres.solid(&f7), table);
                     if c < -crate::check::PENETRATION_TOLERANCE {
                         return Err(PlanError::RestCollision {
                             movement: index,
@@ -1197,10 +1180,19 @@ impl Planner<'_> {
             let found = crate::check::deepest_penetration(
                 torso,
                 table,
-                &spheres(arm, true),
-                &obstacles,
+                &crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &[]),
+                &supports,
                 &[],
             )
+            .or_else(|| {
+                crate::check::deepest_penetration(
+                    torso,
+                    table,
+                    &spheres(arm, true),
+                    &obstacles,
+                    &[],
+                )
+            })
             .or_else(|| {
                 crate::check::deepest_penetration(
                     torso,

@@ -654,23 +654,26 @@ fn the_margins_between_two_moving_arms_bound_their_gap() {
         n_t: sc.settings.n_t,
         ..PlannerSettings::default()
     };
-    let b = arms_margins(
-        [
-            MovingArm {
-                setting: &set_r,
-                thetaf: &fr,
-                free_hand: true,
-                x: Some(&xr),
-            },
-            MovingArm {
-                setting: &set_l,
-                thetaf: &fl,
-                free_hand: false,
-                x: Some(&xl),
-            },
-        ],
-        &settings,
-    );
+    let arms = |set: &PlannerSettings| {
+        arms_margins(
+            [
+                MovingArm {
+                    setting: &set_r,
+                    thetaf: &fr,
+                    free_hand: true,
+                    x: Some(&xr),
+                },
+                MovingArm {
+                    setting: &set_l,
+                    thetaf: &fl,
+                    free_hand: false,
+                    x: Some(&xl),
+                },
+            ],
+            set,
+        )
+    };
+    let b = arms(&settings);
     // The true least gap over the intervals the bound judges (the first and last are judged
     // at the grid points only), 400 points per interval.
     let n_t = settings.n_t;
@@ -706,25 +709,6 @@ fn the_margins_between_two_moving_arms_bound_their_gap() {
     let tight = PlannerSettings {
         sample_margin: ask,
         ..settings.clone()
-    };
-    let arms = |set: &PlannerSettings| {
-        arms_margins(
-            [
-                MovingArm {
-                    setting: &set_r,
-                    thetaf: &fr,
-                    free_hand: true,
-                    x: Some(&xr),
-                },
-                MovingArm {
-                    setting: &set_l,
-                    thetaf: &fl,
-                    free_hand: false,
-                    x: Some(&xl),
-                },
-            ],
-            set,
-        )
     };
     let t = arms(&tight);
     assert!(
