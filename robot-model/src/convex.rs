@@ -477,6 +477,18 @@ pub fn cylinder_above_plane(
     centre[2] - half_height * az.abs() - radius * (1.0 - az * az).max(0.0).sqrt() - height
 }
 
+/// The axes that fix a solid's orientation (its rotation's columns): a cylinder's axis (it is
+/// symmetric about it), a box's z and x axes, an ellipsoid's z and x axes. Two hands holding
+/// one object agree on these (issue 16: the planner's `held_together` rows and `check`).
+pub fn orientation_axes(s: &crate::PreparedSolid) -> Vec<[f64; 3]> {
+    let r = &s.rotation;
+    let col = |j: usize| [r[0][j], r[1][j], r[2][j]];
+    match s.kind {
+        crate::SolidKind::Cylinder { .. } => vec![col(2)],
+        _ => vec![col(2), col(0)],
+    }
+}
+
 /// The lowest point (least z) of a solid in W, exact: a cylinder's on the rim of its lower
 /// cap (across the axis downwards), a box's lowest corner, an ellipsoid's point whose normal
 /// points down (`c - M e_z / sqrt(e_z' M e_z)`, `M = R diag(a^2) R'`).

@@ -297,6 +297,15 @@ fn both_hands_pinch_the_base_on_opposite_sides_and_carry_it_together() {
             assert_eq!(pr.status, "optimal", "{} {}", m.name, pr.name);
         }
     }
+    // The plate held by both hands: its centre and both its z and x axes agree at every
+    // sample (a cylinder's rows have one axis).
+    let p2b = &p.movements[1].problems[1];
+    let held = p2b
+        .families
+        .iter()
+        .find(|f| f.name == "held_together")
+        .unwrap();
+    assert_eq!(held.rows, 3 * (sc.settings.n_t - 1));
     let report = check_plan(p, &sc.robot).unwrap();
     assert!(report.passed(), "{report}");
     // The optima as recorded (no worse than the golden file).

@@ -168,15 +168,10 @@ impl Carried {
         }
     }
 
-    /// The axes that fix the object's orientation in frame 7: a cylinder's axis, a box's z and
-    /// x axes.
+    /// The axes that fix the object's orientation in frame 7
+    /// ([`robot_model::convex::orientation_axes`]).
     pub fn orientation_axes(&self) -> Vec<[f64; 3]> {
-        let r = &self.solid.rotation;
-        let col = |j: usize| [r[0][j], r[1][j], r[2][j]];
-        match self.solid.kind {
-            SolidKind::Box { .. } => vec![col(2), col(0)],
-            _ => vec![col(2)],
-        }
+        robot_model::convex::orientation_axes(&self.solid)
     }
 }
 

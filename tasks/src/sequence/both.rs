@@ -186,18 +186,20 @@ impl Block for ArrivalSynchrony {
     }
 }
 
-/// Both hands hold one object (issue 16): the object's centre and axis as the right hand
-/// holds it and as the left hand holds it agree at every sample, within [`HELD_TOGETHER`] mm
-/// and [`HELD_TOGETHER_AXIS`] (the chord between the two unit axes). Rows:
-/// `|c_R - c_L|^2 - b^2 <= 0` and `|a_R - a_L|^2 - b_a^2 <= 0`, each divided by its bound
-/// squared, with the bounds `b`, `b_a` kept inside those by the sample margin.
+/// Both hands hold one object (issue 16): the object's centre and the axes that fix its
+/// orientation ([`robot_model::convex::orientation_axes`]: a cylinder's axis, a box's z and
+/// x) as the right hand holds it and as the left hand holds it agree at every sample, within
+/// [`HELD_TOGETHER`] mm and [`HELD_TOGETHER_AXIS`] (the chord between two unit axes), as
+/// `check` measures them. Rows: `|c_R - c_L|^2 - b^2 <= 0` and, per axis,
+/// `|a_R - a_L|^2 - b_a^2 <= 0`, each divided by its bound squared, with the bounds `b`,
+/// `b_a` kept inside those by the sample margin.
 struct HeldTogetherRows {
     right: Arc<ArmKin>,
     left: Arc<ArmKin>,
     n_right: usize,
-    /// The object's centre and axis in each hand's frame 7 (right, left).
+    /// The object's centre and its orientation's axes in each hand's frame 7 (right, left).
     centre: [[f64; 3]; 2],
-    axis: [[f64; 3]; 2],
+    axes: [Vec<[f64; 3]>; 2],
     /// The rows' bounds on the distance (mm) and the chord: [`HELD_TOGETHER`] and
     /// [`HELD_TOGETHER_AXIS`] less the sample margin's share, so that the motion between two
     /// samples keeps within them (`check` measures them at ten times the resolution).
@@ -219,12 +221,17 @@ impl Block for HeldTogetherRows {
         let fr = self.right.model.forward(&self.right.posture(i, xr)).frames[7];
         let fl = self.left.model.forward(&self.left.posture(i, xl)).frames[7];
         let (cr, cl) = (fr.apply_f64(self.centre[0]), fl.apply_f64(self.centre[1]));
-        let (ar, al) = (fr.rotate_f64(self.axis[0]), fl.rotate_f64(self.axis[1]));
         let dc = [cr[0] - cl[0], cr[1] - cl[1], cr[2] - cl[2]];
-        let da = [ar[0] - al[0], ar[1] - al[1], ar[2] - al[2]];
         let (b, c) = (self.bound * self.bound, self.axis_bound * self.axis_bound);
         out[0] = (dot(dc, dc) - b) * (1.0 / b);
-        out[1] = (dot(da, da) - c) * (1.0 / c);
+        for (o, (u, v)) in out[1..]
+            .iter_mut()
+            .zip(self.axes[0].iter().zip(&self.axes[1]))
+        {
+            let (ar, al) = (fr.rotate_f64(*u), fl.rotate_f64(*v));
+            let da = [ar[0] - al[0], ar[1] - al[1], ar[2] - al[2]];
+            *o = (dot(da, da) - c) * (1.0 / c);
+        }
     }
 }
 
@@ -694,17 +701,23 @@ impl Planner<'_> {
         let n_t = sc.settings.n_t;
         // The rows keep the sample margin inside the give (at least half of it).
         let share = (1.0 - sc.settings.sample_margin / HELD_TOGETHER).max(0.5);
+        // The axes that fix the object's orientation, in each hand's frame 7 (one for a
+        // cylinder, two for a box).
+        let axes: [Vec<[f64; 3]>; 2] = std::array::from_fn(|k| {
+            robot_model::convex::orientation_axes(&holds[k].spheres.local_solid())
+        });
+        let rows: Vec<&str> = ["centre", "axis", "x_axis"][..1 + axes[0].len()].to_vec();
         let extra = |m: &mut Model, vars: &[(Vars, Arc<ArmKin>)], _relaxed: bool| {
             if n_t > 1 {
                 m.constraints(
                     "held_together",
-                    IndexSet::range("i", 1..n_t).times_named("h", &["centre", "axis"]),
+                    IndexSet::range("i", 1..n_t).times_named("h", &rows),
                     HeldTogetherRows {
                         right: vars[0].1.clone(),
                         left: vars[1].1.clone(),
                         n_right: vars[0].1.n_vars(),
                         centre: [holds[0].spheres.centre, holds[1].spheres.centre],
-                        axis: [holds[0].spheres.axis, holds[1].spheres.axis],
+                        axes: axes.clone(),
                         bound: HELD_TOGETHER * share,
                         axis_bound: HELD_TOGETHER_AXIS * share,
                     },
