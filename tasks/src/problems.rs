@@ -1618,6 +1618,29 @@ fn row_between(n_t: usize, s: usize, path: &RowPath, need: &mut [f64]) -> (f64, 
     worst
 }
 
+/// A bounce problem's kinematics and its spheres' motion on the grid of [`MARGIN_SUBSTEPS`]
+/// at bounce variables `x` (`None`: the problem's start, the direct movement).
+fn bounce_motion(
+    setting: &ArmSetting,
+    thetaf: &[f64; N_JOINTS],
+    free_hand: bool,
+    settings: &PlannerSettings,
+    x: Option<&[f64]>,
+) -> (ArmKin, SphereMotion) {
+    let kin = bounce_kin(setting, thetaf, free_hand, settings);
+    let start;
+    let x = match x {
+        Some(x) => x,
+        None => {
+            let (lo, hi) = kin.var_bounds(settings.limit_margin);
+            start = kin.start_within(&setting.theta0, &lo, &hi);
+            &start
+        }
+    };
+    let mo = sphere_motion(&kin, x, settings.n_t, settings.timing.tb, MARGIN_SUBSTEPS);
+    (kin, mo)
+}
+
 /// One arm of a joint bounce problem (issue 16), for [`arms_margins`]: its setting, final
 /// posture, whether its hand has a bounce posture, and its bounce variables (`None`: the
 /// direct movement, the problem's start).
@@ -1642,18 +1665,8 @@ pub struct MovingArm<'a> {
 pub fn arms_margins(arms: [MovingArm<'_>; 2], settings: &PlannerSettings) -> BetweenSamples {
     let (n_t, s) = (settings.n_t, MARGIN_SUBSTEPS);
     let motion = arms.map(|a| {
-        let kin = bounce_kin(a.setting, a.thetaf, a.free_hand, settings);
-        let start;
-        let x = match a.x {
-            Some(x) => x,
-            None => {
-                let (lo, hi) = kin.var_bounds(settings.limit_margin);
-                start = kin.start_within(&a.setting.theta0, &lo, &hi);
-                &start
-            }
-        };
-        let radii = kin.radii();
-        (sphere_motion(&kin, x, n_t, settings.timing.tb, s), radii)
+        let (kin, mo) = bounce_motion(a.setting, a.thetaf, a.free_hand, settings, a.x);
+        (mo, kin.radii())
     });
     let n = robot_model::N_SPHERES;
     let (mr, rr) = &motion[0];
@@ -1730,17 +1743,7 @@ pub fn sample_margins(
     x: Option<&[f64]>,
 ) -> BetweenSamples {
     let (n_t, s) = (settings.n_t, MARGIN_SUBSTEPS);
-    let kin = bounce_kin(setting, thetaf, free_hand, settings);
-    let start;
-    let x = match x {
-        Some(x) => x,
-        None => {
-            let (lo, hi) = kin.var_bounds(settings.limit_margin);
-            start = kin.start_within(&setting.theta0, &lo, &hi);
-            &start
-        }
-    };
-    let mo = sphere_motion(&kin, x, n_t, settings.timing.tb, s);
+    let (kin, mo) = bounce_motion(setting, thetaf, free_hand, settings, x);
     let radii = kin.radii();
     let ns = radii.len();
     let p = &mo.centres;

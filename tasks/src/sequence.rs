@@ -751,8 +751,8 @@ impl Planner<'_> {
         match grip {
             Grip::Cylinder { offset, x7_sign } => {
                 let axis = obj.axis();
-                let (d, _) = obj.cylinder().ok_or_else(not_graspable)?;
-                let theta9 = hand_model.grip_theta_from_diameter(d)?;
+                let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
+                let theta9 = hand_model.grip_theta_from_diameter(aperture)?;
                 Ok(PoseTarget {
                     x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
                     z_tar: axis.map(|a| a * x7_sign),
@@ -768,8 +768,8 @@ impl Planner<'_> {
                 offset,
             } => {
                 let half = obj.box_half().ok_or_else(not_graspable)?;
-                let pinch = 3 - face.axis - x7.axis;
-                let theta9 = hand_model.grip_theta_from_diameter(2.0 * half[pinch])?;
+                let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
+                let theta9 = hand_model.grip_theta_from_diameter(aperture)?;
                 let r = obj.shape.rotation();
                 let world = |v: [f64; 3]| -> [f64; 3] {
                     std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])

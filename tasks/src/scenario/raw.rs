@@ -513,7 +513,7 @@ pub(super) fn grip_of(
     if !offset.is_finite() {
         return Err(err(".offset", "must be finite".into()));
     }
-    let (grip, aperture) = if let Some((d, _)) = obj.cylinder() {
+    let grip = if obj.cylinder().is_some() {
         if g.face.is_some() || g.depth.is_some() {
             return Err(err(
                 "",
@@ -530,7 +530,7 @@ pub(super) fn grip_of(
             "down" => -1.0,
             other => return Err(err(".x7", format!("`{other}` is neither `up` nor `down`"))),
         };
-        (Grip::Cylinder { offset, x7_sign }, d)
+        Grip::Cylinder { offset, x7_sign }
     } else if let Some(half) = obj.box_half() {
         let face = g
             .face
@@ -570,22 +570,19 @@ pub(super) fn grip_of(
                 ),
             ));
         }
-        let pinch = 3 - face.axis - x7.axis;
-        (
-            Grip::Box {
-                face,
-                x7,
-                depth,
-                offset,
-            },
-            2.0 * half[pinch],
-        )
+        Grip::Box {
+            face,
+            x7,
+            depth,
+            offset,
+        }
     } else {
         return Err((
             "object".into(),
             format!("`{name}` is neither a cylinder nor a box: no grip holds it"),
         ));
     };
+    let aperture = grip.aperture(obj).unwrap_or(0.0);
     if let Err(e) = robot.hand.grip_theta_from_diameter(aperture) {
         let what = match grip {
             Grip::Cylinder { .. } => "diameter",
