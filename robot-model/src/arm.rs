@@ -10,6 +10,25 @@ pub const N_JOINTS: usize = 11;
 /// Number of collision spheres of an arm-hand.
 pub const N_SPHERES: usize = 15;
 
+/// Names of the 15 spheres of an arm-hand (in the order of [`ArmModel::sphere_centres`]).
+pub const SPHERE_NAMES: [&str; N_SPHERES] = [
+    "upper_arm",
+    "elbow",
+    "forearm",
+    "wrist",
+    "palm_low",
+    "palm_high",
+    "f1_base",
+    "f2_base",
+    "f3_base",
+    "f1_mid",
+    "f2_mid",
+    "f3_mid",
+    "f1_tip",
+    "f2_tip",
+    "f3_tip",
+];
+
 /// The radii of the points the spheres sit on (mm), from which [`ArmModel::sphere_radii`] is
 /// derived.
 #[derive(Clone, Debug, PartialEq)]

@@ -43,10 +43,11 @@ pub mod frame;
 mod geometry;
 mod hand;
 mod object;
+pub mod rest;
 mod robot;
 pub mod solid;
 
-pub use arm::{ArmModel, ArmPose, SphereRadii, N_JOINTS, N_SPHERES};
+pub use arm::{ArmModel, ArmPose, SphereRadii, N_JOINTS, N_SPHERES, SPHERE_NAMES};
 pub use error::{GripError, ModelError, ObjectError};
 pub use frame::{DhLink, Frame, Vec3};
 pub use geometry::{

@@ -9,11 +9,11 @@
 
 use nlp_core::{Block, IndexSet, Model, Scalar};
 use std::sync::Arc;
-use tasks::costs::{self, Applies, CostContext, CostTerm};
-use tasks::kin::ArmKin;
+use tasks::motion::kin::ArmKin;
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
+use tasks::terms::costs::{self, Applies, CostContext, CostTerm};
 use tasks::PlanError;
 
 /// `((z_elbow(t_i) - h_table) / 1000)^2 / n_t`, one block per sample `i`.

@@ -7,9 +7,9 @@
 //! [--obstacles 0,8,16,32] [--reps 3]`: prints a markdown table with medians over the reps.
 
 use robot_model::Solid;
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::{Scenario, SceneObject};
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
 
 fn list(s: &str) -> Vec<usize> {
     s.split(',').filter_map(|v| v.trim().parse().ok()).collect()

@@ -17,12 +17,14 @@ pub enum PlanError {
         expected: String,
     },
     /// A cost term name that does not exist.
-    #[error("problem `{problem}`: unknown cost term `{cost}` (known: {})", crate::costs::names().join(", "))]
+    #[error("problem `{problem}`: unknown cost term `{cost}` (known: {known})")]
     UnknownCost {
         /// The name.
         cost: String,
         /// The problem.
         problem: String,
+        /// The names registered when it was asked for, comma-separated.
+        known: String,
     },
     /// A cost term that does not apply to this kind of problem.
     #[error("problem `{problem}`: cost term `{cost}` does not apply: {why}")]

@@ -1,18 +1,18 @@
 //! Between samples (issue 11, section 3): the margins that make the bounce rows, which hold at
-//! the samples only, keep their clearance at every instant ([`tasks::problems::sample_margins`],
+//! the samples only, keep their clearance at every instant ([`tasks::planner::problems::sample_margins`],
 //! `docs/geometry.md`, "Between samples").
 #![allow(clippy::unwrap_used)]
 
 mod common;
 
 use robot_model::{Arm, Robot, Solid, N_JOINTS};
-use tasks::check::check_plan;
-use tasks::kin::{ArmKin, Layout};
-use tasks::problems::{between_bound, between_margin, sphere_motion, MARGIN_SUBSTEPS};
+use tasks::motion::kin::{ArmKin, Layout};
+use tasks::motion::trajectory::sample_postures;
+use tasks::planner::problems::{between_bound, between_margin, sphere_motion, MARGIN_SUBSTEPS};
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
-use tasks::trajectory::sample_postures;
+use tasks::verify::check_plan;
 
 /// Reference points per step of the planner's grid (`MARGIN_SUBSTEPS` per interval).
 const REF: usize = 20;
@@ -241,7 +241,7 @@ fn a_coarse_plan_that_dipped_between_samples_passes_the_check() {
         // of the transport: 0).
         for m in &report.movements {
             let c = m.min_clearance.as_ref().unwrap().clearance;
-            assert!(c >= -tasks::check::PENETRATION_TOLERANCE, "{c}");
+            assert!(c >= -tasks::verify::PENETRATION_TOLERANCE, "{c}");
         }
     }
 }

@@ -7,13 +7,13 @@
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
-use tasks::check::check_plan;
+use tasks::motion::trajectory::sample_postures;
 use tasks::plan::Plan;
-use tasks::regress::compare;
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
-use tasks::trajectory::sample_postures;
+use tasks::study::regress::compare;
+use tasks::verify::check_plan;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -173,7 +173,8 @@ fn the_hand_over_of_both_arms_is_planned_checked_and_as_recorded() {
     assert!(arms_gap(p, 1, 10 * n_t) >= -1e-6);
     // The optima as recorded.
     let golden =
-        tasks::io::read_golden(root().join("scenarios/toy-vehicle-both.golden.json")).unwrap();
+        tasks::study::regress::read_golden(root().join("scenarios/toy-vehicle-both.golden.json"))
+            .unwrap();
     let r = compare(&golden, p);
     assert!(r.passed(), "{r}");
     assert_eq!(r.rows.len(), 10);
@@ -227,7 +228,10 @@ fn both_hands_carry_the_column_together() {
         let (u, v) = (fr.apply_f64(cr), fl.apply_f64(cl));
         worst = worst.max((0..3).map(|i| (u[i] - v[i]).powi(2)).sum::<f64>().sqrt());
     }
-    assert!(worst <= tasks::sequence::HELD_TOGETHER, "{worst}");
+    assert!(
+        worst <= tasks::scenario::semantics::HELD_TOGETHER,
+        "{worst}"
+    );
     // The column moved by 102 mm, and both hands by about as much.
     for h in [&m3.hand_path, &second.hand_path] {
         let (s, e) = (h[0], h[h.len() - 1]);
@@ -475,7 +479,7 @@ to = [430.0, -620.0, -330.0]
     let report = check_plan(&other_goal, &robot).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
-            && v.kind == tasks::check::ViolationKind::Collision
+            && v.kind == tasks::verify::ViolationKind::Collision
             && v.what.contains("sphere `left.")
             && v.what.contains("into `magenta_column`")),
         "{report}"
@@ -486,7 +490,7 @@ to = [430.0, -620.0, -330.0]
     let report = check_plan(&bad, &robot).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
-            && v.kind == tasks::check::ViolationKind::TargetPosition
+            && v.kind == tasks::verify::ViolationKind::TargetPosition
             && v.what
                 .contains("left arm's segment 1 grasp point off x_tar")),
         "{report}"
@@ -624,7 +628,9 @@ fn bad_reaches_of_both_hands_name_the_field() {
 /// rows that ask for more than it guarantees get a margin that covers the dip.
 #[test]
 fn the_margins_between_two_moving_arms_bound_their_gap() {
-    use tasks::problems::{arms_margins, ArmSetting, MovingArm, OtherArm, PlannerSettings};
+    use tasks::planner::problems::{arms_margins, MovingArm};
+    use tasks::scenario::settings::PlannerSettings;
+    use tasks::terms::setting::{ArmSetting, OtherArm};
     let p = the_plan();
     let sc = Scenario::from_str_at(&scenario_text(), "both.toml", None).unwrap();
     let robot = &sc.robot;

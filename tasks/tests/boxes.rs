@@ -9,12 +9,12 @@
 use robot_model::{convex, Arm, PreparedSolid, SolidKind};
 use std::path::PathBuf;
 use std::sync::OnceLock;
-use tasks::check::check_plan;
+use tasks::motion::trajectory::sample_postures;
 use tasks::plan::Plan;
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::{Scenario, ScenarioError};
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
-use tasks::trajectory::sample_postures;
+use tasks::verify::check_plan;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -310,8 +310,9 @@ fn both_hands_pinch_the_base_on_opposite_sides_and_carry_it_together() {
     assert!(report.passed(), "{report}");
     // The optima as recorded (no worse than the golden file).
     let golden =
-        tasks::io::read_golden(root().join("scenarios/toy-vehicle-base.golden.json")).unwrap();
-    let r = tasks::regress::compare(&golden, p);
+        tasks::study::regress::read_golden(root().join("scenarios/toy-vehicle-base.golden.json"))
+            .unwrap();
+    let r = tasks::study::regress::compare(&golden, p);
     assert!(r.passed(), "{r}");
     assert_eq!(r.rows.len(), 4);
 
@@ -433,7 +434,8 @@ fn both_hands_pinch_the_base_on_opposite_sides_and_carry_it_together() {
 #[test]
 fn the_box_rows_have_exact_derivatives() {
     let sc = Scenario::from_str_at(&scene(LIFT), "boxes.toml", None).unwrap();
-    let (checks, error) = tasks::check_terms::check_terms(&sc, &mut Quiet, &mut |_| {}).unwrap();
+    let (checks, error) =
+        tasks::study::check_terms::check_terms(&sc, &mut Quiet, &mut |_| {}).unwrap();
     assert!(error.is_none(), "{error:?}");
     assert_eq!(checks.len(), 4);
     for c in &checks {

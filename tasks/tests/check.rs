@@ -5,9 +5,10 @@ mod common;
 
 use common::{entries, plan, GOOD};
 use robot_model::{Arm, Robot};
-use tasks::check::{check_plan, ViolationKind};
-use tasks::io::{read_plan, write_atomic, write_json_atomic, PlanFileError};
+use tasks::files::{write_atomic, write_json_atomic};
+use tasks::plan::file::{read_plan, PlanFileError};
 use tasks::plan::ObjectOut;
+use tasks::verify::{check_plan, ViolationKind};
 
 fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch("check", name)
@@ -217,10 +218,10 @@ mod held_column_between_the_old_spheres {
     use nlp_core::Block;
     use robot_model::{Arm, CarriedObject, Robot, Solid};
     use std::sync::Arc;
-    use tasks::check::{check_plan, ViolationKind};
-    use tasks::families::{CollisionRows, ObstacleRows, TableRows, TorsoRows};
-    use tasks::kin::{ArmKin, Layout};
+    use tasks::motion::kin::{ArmKin, Layout};
     use tasks::plan::{CarriedOut, HeldCylinderOut, ObjectOut};
+    use tasks::planner::families::{CollisionRows, ObstacleRows, TableRows, TorsoRows};
+    use tasks::verify::{check_plan, ViolationKind};
 
     /// The former model of the column: 5 spheres of radius 45, the outer ones flush with the
     /// ends (half-span 125).

@@ -378,8 +378,8 @@ fn compare_on_two_solvers_reports_every_row_and_writes_json_csv_and_profile() {
 
 #[test]
 fn provenance_differences_are_named_and_another_solver_is_a_failure() {
-    use tasks::regress::{Comparer, Golden, Provenance, Tolerances};
     use tasks::scenario::Scenario;
+    use tasks::study::regress::{Comparer, Golden, Provenance, Tolerances};
     let text = scenario(6, 1, |t| t);
     let sc = Scenario::from_str_at(&text, "a.toml", None).unwrap();
     let other = text.replace("bounce_starts = 1", "bounce_starts = 2");

@@ -6,9 +6,11 @@
 use nlp_core::{CheckOptions, Model};
 use robot_model::Robot;
 use std::sync::Arc;
-use tasks::costs::{self, Applies, CostContext, CostTerm, CostUse};
-use tasks::problems::{bounce_posture, final_posture, ArmSetting, PlannerSettings, PoseTarget};
+use tasks::planner::problems::{bounce_posture, final_posture, PoseTarget};
+use tasks::scenario::settings::PlannerSettings;
 use tasks::scenario::{Scenario, ScenarioError};
+use tasks::terms::costs::{self, Applies, CostContext, CostTerm, CostUse};
+use tasks::terms::setting::ArmSetting;
 use tasks::PlanError;
 
 const TOY: &str = include_str!("../../scenarios/toy-vehicle.toml");
@@ -143,7 +145,7 @@ fn errors_name_the_file_the_term_and_the_column() {
 
 fn movement1() -> (Robot, ArmSetting, PoseTarget) {
     let robot = Robot::aros();
-    let (s, target, _) = tasks::toy_vehicle::movement1(&robot).unwrap();
+    let (s, target, _) = tasks::planner::toy_vehicle::movement1(&robot).unwrap();
     (robot, s, target)
 }
 
@@ -295,7 +297,7 @@ fn a_non_finite_value_at_the_start_names_the_column_and_the_problem() {
 struct ElbowHeight;
 
 struct ElbowHeightBlock {
-    kin: Arc<tasks::kin::ArmKin>,
+    kin: Arc<tasks::motion::kin::ArmKin>,
     table: f64,
     weight: f64,
 }
@@ -605,7 +607,7 @@ fn one_reach(extra: &str) -> Scenario {
 fn a_binding_row_holds_at_the_new_optimum_and_moves_it() {
     let solver = backends::solver_by_name("sqp").unwrap();
     let plan = |sc: &Scenario| {
-        tasks::sequence::plan(sc, solver.as_ref(), &mut tasks::sequence::Quiet).unwrap()
+        tasks::planner::plan(sc, solver.as_ref(), &mut tasks::planner::Quiet).unwrap()
     };
     let robot = Robot::aros();
     let elbow_z = |p: &tasks::plan::Plan| {

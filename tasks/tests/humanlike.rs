@@ -5,7 +5,7 @@ mod common;
 
 use common::plan;
 use robot_model::Robot;
-use tasks::humanlike::{humanlike, normalised_jerk, peaks};
+use tasks::report::humanlike::{humanlike, normalised_jerk, peaks};
 
 #[test]
 fn a_direct_movement_is_bell_shaped_and_synchronous() {
@@ -48,7 +48,7 @@ fn the_normalised_jerk_of_minimum_jerk_matches_its_closed_form() {
     let n = 2000;
     let dt = 1.0 / n as f64;
     let x: Vec<[f64; 3]> = (0..=n)
-        .map(|i| [tasks::trajectory::direct(i as f64 * dt), 0.0, 0.0])
+        .map(|i| [tasks::motion::trajectory::direct(i as f64 * dt), 0.0, 0.0])
         .collect();
     let nj = normalised_jerk(&x, dt);
     assert!((nj - 360f64.sqrt()).abs() < 0.005 * 360f64.sqrt(), "{nj}");

@@ -8,9 +8,9 @@ use common::{entries, exe, plan as synthetic, run, stderr, GOOD};
 use robot_model::{Arm, Robot};
 use std::path::PathBuf;
 use std::process::Command;
-use tasks::check::ViolationKind;
+use tasks::planner::{plan, Quiet};
 use tasks::scenario::{Scenario, ScenarioError};
-use tasks::sequence::{plan, Quiet};
+use tasks::verify::ViolationKind;
 use tasks::PlanError;
 
 /// The palm point of `arm` at home.
@@ -144,9 +144,15 @@ fn postures_with_the_hands_together() -> (Vec<f64>, Vec<f64>) {
             if (palm[1] - mid).abs() > 10.0 {
                 continue;
             }
-            let s = tasks::check::rest_spheres(m, &q, &[]);
-            if tasks::check::deepest_penetration(&robot.torso, robot.table_height, &s, &[], &[])
-                .is_none()
+            let s = robot_model::rest::rest_spheres(m, &q, &[]);
+            if robot_model::rest::deepest_penetration(
+                &robot.torso,
+                robot.table_height,
+                &s,
+                &[],
+                &[],
+            )
+            .is_none()
             {
                 found.push((q, palm));
             }
@@ -205,7 +211,7 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
         half_extents: [60.0; 3],
         euler: [0.0; 3],
     });
-    let report = tasks::check::check_plan(&bad, &Robot::aros()).unwrap();
+    let report = tasks::verify::check_plan(&bad, &Robot::aros()).unwrap();
     let v = report
         .violations
         .iter()
@@ -217,7 +223,7 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
     let mut under = p.clone();
     under.table_height += 2000.0;
     let f = d.join("under.json");
-    tasks::io::write_json_atomic(&f, &under).unwrap();
+    tasks::files::write_json_atomic(&f, &under).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let out = String::from_utf8_lossy(&o.stdout);
@@ -233,14 +239,14 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
 fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     let robot = Robot::aros();
     let good = synthetic(GOOD, None);
-    assert!(tasks::check::check_plan(&good, &robot).unwrap().passed());
+    assert!(tasks::verify::check_plan(&good, &robot).unwrap().passed());
     // The idle right arm's theta_2 at sample 5 turned 1.5 rad down in the recorded samples
     // only: the segments and the idle posture are unchanged.
     let mut bad = good.clone();
     bad.movements[0].right[5][1] -= 1.5;
     bad.movements[0].times[7] += 1e-3;
     bad.movements[0].hand_path[20][2] -= 340.0;
-    let report = tasks::check::check_plan(&bad, &robot).unwrap();
+    let report = tasks::verify::check_plan(&bad, &robot).unwrap();
     let find = |k: ViolationKind| {
         report
             .violations
@@ -269,14 +275,14 @@ fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     // Through the CLI: exit 1, the sample named.
     let d = common::scratch("integrity", "samples");
     let f = d.join("plan.json");
-    tasks::io::write_json_atomic(&f, &bad).unwrap();
+    tasks::files::write_json_atomic(&f, &bad).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stdout).contains("movements[0].right[5][1]"));
     // A sample missing: malformed, naming the array.
     let mut short = good.clone();
     short.movements[0].left.pop();
-    let e = tasks::check::check_plan(&short, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&short, &robot).unwrap_err();
     assert_eq!(e.field, "movements[0].left");
     assert_eq!(e.problem, "has 20 samples, expected 21 (from the segments)");
     std::fs::remove_dir_all(&d).unwrap();
@@ -288,13 +294,13 @@ fn toy_plan() -> &'static tasks::plan::Plan {
     PLAN.get_or_init(|| {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
         let sc = Scenario::from_file(root.join("scenarios/toy-vehicle.toml")).unwrap();
-        let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+        let s = tasks::scenario::solver::build_solver(&sc.solver, None).unwrap();
         plan(&sc, s.as_ref(), &mut Quiet).unwrap()
     })
 }
 
 fn sequence_faults(p: &tasks::plan::Plan) -> Vec<String> {
-    tasks::check::check_plan(p, &Robot::aros())
+    tasks::verify::check_plan(p, &Robot::aros())
         .unwrap()
         .violations
         .into_iter()
@@ -312,7 +318,7 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     // No movement at all.
     let mut none = good.clone();
     none.movements.clear();
-    let e = tasks::check::check_plan(&none, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&none, &robot).unwrap_err();
     assert_eq!(
         e.to_string(),
         "movements is empty: a plan has at least one movement"
@@ -358,12 +364,12 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     // Duplicate indices.
     let mut dup = good.clone();
     dup.movements[1].index = 1;
-    let e = tasks::check::check_plan(&dup, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&dup, &robot).unwrap_err();
     assert_eq!(e.field, "movements[1].index");
     // Through the CLI: exit 1 and the fault printed.
     let d = common::scratch("integrity", "sequence");
     let f = d.join("plan.json");
-    tasks::io::write_json_atomic(&f, &cut).unwrap();
+    tasks::files::write_json_atomic(&f, &cut).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stdout).contains("which it never grasped"));
@@ -371,7 +377,7 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     let mut v = serde_json::to_value(good).unwrap();
     v["movements"][0]["colour"] = serde_json::json!("blue");
     std::fs::write(&f, serde_json::to_string(&v).unwrap()).unwrap();
-    let e = tasks::io::read_plan(&f).unwrap_err().to_string();
+    let e = tasks::plan::file::read_plan(&f).unwrap_err().to_string();
     assert!(e.contains("unknown field `colour`"), "{e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -504,7 +510,7 @@ fn a_new_output_set_replaces_the_old_one_whole() {
             "plan.json"
         ]
     );
-    assert!(tasks::io::read_plan(out.join("plan.json")).is_ok());
+    assert!(tasks::plan::file::read_plan(out.join("plan.json")).is_ok());
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -518,7 +524,7 @@ fn each_solver_takes_its_own_options() {
     assert_eq!(toy.solver.name, "sqp");
     assert_eq!(toy.solver.sections.keys().collect::<Vec<_>>(), ["sqp"]);
     for name in backends::SOLVER_NAMES {
-        let s = tasks::solver_setup::build_solver(&toy.solver, Some(name))
+        let s = tasks::scenario::solver::build_solver(&toy.solver, Some(name))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(s.name(), name);
     }
@@ -529,7 +535,7 @@ fn each_solver_takes_its_own_options() {
         sc.solver.sections.keys().collect::<Vec<_>>(),
         ["ipopt", "slsqp", "sqp"]
     );
-    assert!(tasks::solver_setup::build_solver(&sc.solver, Some("slsqp")).is_ok());
+    assert!(tasks::scenario::solver::build_solver(&sc.solver, Some("slsqp")).is_ok());
     let bad = "[solver]\nname = \"sqp\"\n[solver.slsqp]\ntol = 1e-8\n";
     let e = Scenario::from_str_at(&one_reach(bad, ""), "s.toml", None).unwrap_err();
     assert!(
@@ -570,11 +576,11 @@ fn a_plan_is_checked_only_against_the_robot_it_was_made_with() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // The plan names the file from its own folder, with the hash of its text.
     let plan_file = out.join("plan.json");
-    let p = tasks::io::read_plan(&plan_file).unwrap();
+    let p = tasks::plan::file::read_plan(&plan_file).unwrap();
     assert_eq!(p.robot, "../robots/arm.toml");
     assert_eq!(
         p.robot_sha256,
-        tasks::io::sha256_hex(robot_model::AROS_TOML.as_bytes())
+        tasks::files::sha256_hex(robot_model::AROS_TOML.as_bytes())
     );
     // `check` run from another folder finds it.
     let check_from = |dir: &std::path::Path| {
@@ -595,7 +601,10 @@ fn a_plan_is_checked_only_against_the_robot_it_was_made_with() {
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(e.contains(&p.robot_sha256), "{e}");
-    assert!(e.contains(&tasks::io::sha256_hex(edited.as_bytes())), "{e}");
+    assert!(
+        e.contains(&tasks::files::sha256_hex(edited.as_bytes())),
+        "{e}"
+    );
     assert!(e.contains("plan.json") && e.contains("arm.toml"), "{e}");
     assert!(e.contains("not checked against another robot"), "{e}");
     // The robot file gone: an error naming it, once.
@@ -611,7 +620,7 @@ fn a_plan_is_checked_only_against_the_robot_it_was_made_with() {
     let mut q = synthetic(GOOD, None);
     q.robot_sha256 = "0".repeat(64);
     let f = d.join("builtin.json");
-    tasks::io::write_json_atomic(&f, &q).unwrap();
+    tasks::files::write_json_atomic(&f, &q).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
@@ -653,7 +662,7 @@ fn sizes_and_values_beyond_their_bounds_are_refused() {
     let crowded = one_reach("[settings]\nn_t = 1000\n", &balls);
     let (f, m) = field(&crowded);
     assert_eq!(f, "settings.n_t");
-    let rows = tasks::problems::bounce_rows_bound(1000, 313);
+    let rows = tasks::scenario::settings::bounce_rows_bound(1000, 313);
     assert!(
         m.starts_with(&format!(
             "is 1000 with 313 objects: the bounce problems would have up to {rows} rows and need about"
@@ -693,11 +702,11 @@ fn sizes_and_values_beyond_their_bounds_are_refused() {
     let robot = Robot::aros();
     let mut p = synthetic(GOOD, None);
     p.settings.n_t = 100_000;
-    let e = tasks::check::check_plan(&p, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&p, &robot).unwrap_err();
     assert_eq!(e.to_string(), "settings.n_t is 100000, expected 2 to 1000");
     let mut p = synthetic(GOOD, None);
     p.movements[0].segments[0].td = 1e-300;
-    let e = tasks::check::check_plan(&p, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&p, &robot).unwrap_err();
     assert_eq!(e.field, "movements[0].segments[0].td");
 }
 
@@ -742,11 +751,11 @@ fn plan_fails_when_its_plan_fails_the_check() {
 #[test]
 fn check_refuses_a_movement_without_problems() {
     let mut p = synthetic(GOOD, None);
-    assert!(tasks::check::check_plan(&p, &Robot::aros())
+    assert!(tasks::verify::check_plan(&p, &Robot::aros())
         .unwrap()
         .passed());
     p.movements[0].problems.clear();
-    let report = tasks::check::check_plan(&p, &Robot::aros()).unwrap();
+    let report = tasks::verify::check_plan(&p, &Robot::aros()).unwrap();
     assert!(!report.passed());
     let faults: Vec<&str> = report.violations.iter().map(|v| v.what.as_str()).collect();
     assert_eq!(
@@ -755,7 +764,7 @@ fn check_refuses_a_movement_without_problems() {
     );
     let d = common::scratch("integrity", "no-problems");
     let f = d.join("plan.json");
-    tasks::io::write_json_atomic(&f, &p).unwrap();
+    tasks::files::write_json_atomic(&f, &p).unwrap();
     assert_eq!(run(&["check", f.to_str().unwrap()]).status.code(), Some(1));
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -852,7 +861,7 @@ fn messages_say_what_is_wrong_once_and_exit_codes_hold() {
     let g = d.join("golden.json");
     let golden = |v: &serde_json::Value| {
         std::fs::write(&g, serde_json::to_string_pretty(v).unwrap()).unwrap();
-        tasks::io::read_golden(&g)
+        tasks::study::regress::read_golden(&g)
             .map(|_| ())
             .map_err(|e| e.to_string())
     };
@@ -884,7 +893,9 @@ fn messages_say_what_is_wrong_once_and_exit_codes_hold() {
         .unwrap()
         .replace("\"kkt\": 1e-6", "\"kkt\": 1e-6, \"kkt\": 1.0");
     std::fs::write(&g, &twice).unwrap();
-    let e = tasks::io::read_golden(&g).unwrap_err().to_string();
+    let e = tasks::study::regress::read_golden(&g)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("duplicate field `kkt`"), "{e}");
     // Through the CLI: exit 1, before any solve.
     golden(&dup).unwrap_err();

@@ -4,13 +4,14 @@
 
 use backends::{solver_by_name, NoObserver, Start, Status};
 use robot_model::{Robot, Solid};
-use tasks::families::PoseMode;
-use tasks::problems::{
-    bounce_posture, final_posture, ArmSetting, PlannerSettings, PoseTarget, TargetClearance,
-};
+use tasks::planner::problems::{bounce_posture, final_posture, PoseTarget};
+use tasks::scenario::semantics::TargetClearance;
+use tasks::scenario::settings::PlannerSettings;
+use tasks::scenario::settings::PoseMode;
+use tasks::terms::setting::ArmSetting;
 
 fn setting(robot: &Robot) -> (ArmSetting, PoseTarget, Solid) {
-    tasks::toy_vehicle::movement1(robot).unwrap()
+    tasks::planner::toy_vehicle::movement1(robot).unwrap()
 }
 
 #[test]
@@ -33,7 +34,7 @@ fn p1a_with_equalities_matches_the_independent_implementation() {
         .compile()
         .unwrap();
     let ipopt = solver_by_name("ipopt").unwrap();
-    let r = tasks::sequence::solve_through_relaxation(&p, Some(&relaxed), |q, start| {
+    let r = tasks::planner::solve_through_relaxation(&p, Some(&relaxed), |q, start| {
         ipopt.solve(q, start, &mut NoObserver)
     })
     .unwrap();

@@ -5,7 +5,7 @@ mod common;
 
 use robot_model::{Arm, Robot};
 use tasks::plan::{CarriedOut, MovementOut, ObjectOut, Plan, SegmentOut};
-use tasks::plots::write_plots;
+use tasks::report::plots::write_plots;
 
 /// The left arm from home with a bounce, carrying a column, the blue column and a plate in
 /// the scene, the right arm at home.

@@ -2,8 +2,8 @@
 #![allow(clippy::unwrap_used)]
 
 use backends::solver_by_name;
+use tasks::planner::{plan, Quiet};
 use tasks::scenario::{MovementKind, Scenario, ScenarioError};
-use tasks::sequence::{plan, Quiet};
 use tasks::PlanError;
 
 const TOY: &str = include_str!("../../scenarios/toy-vehicle.toml");
@@ -158,7 +158,7 @@ fn a_solver_failure_is_an_error() {
         "[solver]\nname = \"ipopt\"\n[solver.options]\nmax_iter = 2\n",
     ))
     .unwrap();
-    let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+    let s = tasks::scenario::solver::build_solver(&sc.solver, None).unwrap();
     let e = plan(&sc, s.as_ref(), &mut Quiet).unwrap_err();
     assert!(
         matches!(&e, PlanError::Unsolved { status, .. } if status.contains("iteration")),
@@ -179,7 +179,7 @@ fn a_not_verified_result_is_refused_like_an_infeasible_one() {
         "[solver]\nname = \"slsqp\"\n[solver.slsqp]\nftol_rel = 1e-6\nxtol_rel = 1e-3\n",
     ))
     .unwrap();
-    let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+    let s = tasks::scenario::solver::build_solver(&sc.solver, None).unwrap();
     match plan(&sc, s.as_ref(), &mut Quiet).unwrap_err() {
         PlanError::Unsolved {
             problem, status, ..
@@ -192,7 +192,7 @@ fn a_not_verified_result_is_refused_like_an_infeasible_one() {
     }
     let tight = "[solver]\nname = \"slsqp\"\n[solver.slsqp]\nftol_rel = 1e-6\nxtol_rel = 1e-8\n";
     let sc = parse(&one_reach(725.0, 750.0, tight)).unwrap();
-    let s = tasks::solver_setup::build_solver(&sc.solver, None).unwrap();
+    let s = tasks::scenario::solver::build_solver(&sc.solver, None).unwrap();
     plan(&sc, s.as_ref(), &mut Quiet).unwrap();
 }
 

@@ -1,10 +1,10 @@
 //! Screening of the bounce problems and working-set solves (issue 6): the answer satisfies
 //! every row of the full problem, and the plan describes the full problem.
 
-use tasks::problems::PairSet;
+use tasks::planner::problems::PairSet;
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
 
 fn first_movement(screening: bool) -> tasks::plan::ProblemOut {
     movement_one(|s| s.screening = screening)
@@ -15,7 +15,7 @@ fn first_movement(screening: bool) -> tasks::plan::ProblemOut {
 
 /// The problems of the first movement at N_T = 6, with `settings` changed.
 fn movement_one(
-    settings: impl FnOnce(&mut tasks::problems::PlannerSettings),
+    settings: impl FnOnce(&mut tasks::scenario::settings::PlannerSettings),
 ) -> Vec<tasks::plan::ProblemOut> {
     let mut sc = Scenario::from_file(concat!(
         env!("CARGO_MANIFEST_DIR"),

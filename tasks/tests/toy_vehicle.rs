@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
 use tasks::plan::Plan;
-use tasks::regress::{compare, Golden, Verdict};
+use tasks::planner::{plan, Quiet};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
+use tasks::study::regress::{compare, Golden, Verdict};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -77,7 +77,8 @@ fn every_movement_kind_is_planned_and_every_problem_solved() {
 fn optima_match_the_golden_file() {
     // Read as `bimanual regress` reads it: validated (issue 12, item 10).
     let golden: Golden =
-        tasks::io::read_golden(root().join("scenarios/toy-vehicle.golden.json")).unwrap();
+        tasks::study::regress::read_golden(root().join("scenarios/toy-vehicle.golden.json"))
+            .unwrap();
     let r = compare(&golden, the_plan());
     assert!(r.passed(), "{r}");
     assert_eq!(r.rows.len(), 10);
@@ -250,7 +251,7 @@ fn the_plan_passes_its_own_check_and_a_tampered_one_fails() {
     let dir = std::env::temp_dir().join(format!("bimanual-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("plan.json");
-    tasks::io::write_json_atomic(&file, the_plan()).unwrap();
+    tasks::files::write_json_atomic(&file, the_plan()).unwrap();
     let exe = env!("CARGO_BIN_EXE_bimanual");
     let ok = Command::new(exe).arg("check").arg(&file).output().unwrap();
     assert!(
@@ -270,7 +271,7 @@ fn the_plan_passes_its_own_check_and_a_tampered_one_fails() {
         euler: [0.0; 3],
     });
     let bad_file = dir.join("bad.json");
-    tasks::io::write_json_atomic(&bad_file, &bad).unwrap();
+    tasks::files::write_json_atomic(&bad_file, &bad).unwrap();
     let out = Command::new(exe)
         .arg("check")
         .arg(&bad_file)
@@ -335,16 +336,16 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
 
     // The planner's row (P1a with the column added) is violated at that posture; the
     // relaxation's is not: only the exact rows see the rim.
-    let (mut s, target, _) = tasks::toy_vehicle::movement1(&robot).unwrap();
-    s.obstacles.push(tasks::problems::Obstacle {
+    let (mut s, target, _) = tasks::planner::toy_vehicle::movement1(&robot).unwrap();
+    s.obstacles.push(tasks::terms::setting::Obstacle {
         name: "probe".into(),
         shape: column.clone(),
         exempt_carried: false,
         carried_rests: false,
     });
-    let settings = tasks::problems::PlannerSettings::default();
-    let row = |setting: &tasks::problems::ArmSetting| {
-        let p = tasks::problems::final_posture("P1a", &robot, setting, &target, &settings)
+    let settings = tasks::scenario::settings::PlannerSettings::default();
+    let row = |setting: &tasks::terms::setting::ArmSetting| {
+        let p = tasks::planner::problems::final_posture("P1a", &robot, setting, &target, &settings)
             .unwrap()
             .compile()
             .unwrap();
@@ -376,7 +377,7 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
         for m in &mut bad.movements {
             m.scene.push(o.clone());
         }
-        tasks::check::check_plan(&bad, &robot).unwrap()
+        tasks::verify::check_plan(&bad, &robot).unwrap()
     };
     let report = with("cylinder", [45.0, 45.0, 170.0]);
     assert!(
@@ -400,7 +401,7 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
     let robot = robot_model::Robot::aros();
     let plan = the_plan();
     // The shipped plan: the grasp of movement 1 passes, with the fingertips touching.
-    let report = tasks::check::check_plan(plan, &robot).unwrap();
+    let report = tasks::verify::check_plan(plan, &robot).unwrap();
     assert!(report.passed(), "{report:?}");
     let contact = report.movements[0].contact.as_ref().unwrap();
     assert_eq!(contact.kind, "grasp");
@@ -423,7 +424,7 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
         o.half_extents[0] += 5.0;
         o.half_extents[1] += 5.0;
     }
-    let report = tasks::check::check_plan(&bad, &robot).unwrap();
+    let report = tasks::verify::check_plan(&bad, &robot).unwrap();
     let v: Vec<_> = report
         .violations
         .iter()
@@ -444,7 +445,7 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
     for j in 8..11 {
         b[j] = thetaf[j] + 0.4;
     }
-    let report = tasks::check::check_plan(&early, &robot).unwrap();
+    let report = tasks::verify::check_plan(&early, &robot).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
             && v.what
@@ -459,7 +460,7 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
 #[test]
 fn the_hand_opens_wider_than_the_column_and_closes_onto_it() {
     let robot = robot_model::Robot::aros();
-    let h = tasks::humanlike::humanlike(the_plan(), &robot).unwrap();
+    let h = tasks::report::humanlike::humanlike(the_plan(), &robot).unwrap();
     // Movement 1 grasps the column (diameter 90 mm): at the end the aperture is the grip
     // equation's (the hand's own formula, independent of the plan).
     let theta9 = robot.hand.grip_theta_from_diameter(90.0).unwrap();
@@ -477,7 +478,7 @@ fn the_hand_opens_wider_than_the_column_and_closes_onto_it() {
 fn check_measures_the_held_column_itself_and_the_planner_covers_it() {
     let robot = robot_model::Robot::aros();
     let plan = the_plan();
-    let report = tasks::check::check_plan(plan, &robot).unwrap();
+    let report = tasks::verify::check_plan(plan, &robot).unwrap();
     assert!(report.passed(), "{report}");
     // Movement 2 starts with the column standing on the table: its cylinder's lowest point,
     // not a sphere's, touches the table top.

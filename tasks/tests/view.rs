@@ -22,10 +22,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 use tasks::plan::Plan;
+use tasks::planner::{plan, Quiet};
+use tasks::report::view::{
+    render_html, view_data, Shapes, THREE_BUNDLE, THREE_LICENSE, THREE_VERSION,
+};
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::{plan, Quiet};
-use tasks::solver_setup::build_solver;
-use tasks::view::{render_html, view_data, Shapes, THREE_BUNDLE, THREE_LICENSE, THREE_VERSION};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -52,10 +54,10 @@ fn plan_scenario(name: &str, scenario: &Path) -> Planned {
     let p = plan(&sc, s.as_ref(), &mut Quiet).unwrap();
     let dir = out_dir(name);
     let plan_file = dir.join("plan.json");
-    tasks::io::write_json_atomic(&plan_file, &p).unwrap();
+    tasks::files::write_json_atomic(&plan_file, &p).unwrap();
     let page = dir.join("view.html");
     let label = format!("{name}/plan.json");
-    tasks::view::write_view(&p, &sc.robot, &label, Some(scenario), &page).unwrap();
+    tasks::report::view::write_view(&p, &sc.robot, &label, Some(scenario), &page).unwrap();
     Planned { plan: p, page }
 }
 
@@ -184,7 +186,7 @@ fn the_data_follows_the_plan_and_the_checker() {
         }
         // The clearance at the plan's samples is never below the checker's minimum over its
         // ten times finer samples (same rules, a subset of the samples), and comes near it.
-        let report = tasks::check::check_plan(p, &robot).unwrap();
+        let report = tasks::verify::check_plan(p, &robot).unwrap();
         for (mv, mc) in data.movements.iter().zip(&report.movements) {
             let (Some(v), Some(c)) = (&mv.min_clearance, &mc.min_clearance) else {
                 panic!("movement {}: no clearance", mv.index);
@@ -276,7 +278,7 @@ fn view_writes_beside_the_plan_and_bad_input_names_the_file() {
     let dir = out_dir("cli");
     // A plan file: view.html beside it by default.
     let plan_file = dir.join("plan.json");
-    tasks::io::write_json_atomic(&plan_file, &small().plan).unwrap();
+    tasks::files::write_json_atomic(&plan_file, &small().plan).unwrap();
     let page = dir.join("view.html");
     let _ = std::fs::remove_file(&page);
     let (code, out, err) = bimanual(&["view", plan_file.to_str().unwrap()]);
@@ -296,11 +298,11 @@ fn view_writes_beside_the_plan_and_bad_input_names_the_file() {
     let malformed = dir.join("malformed.json");
     let mut bad = small().plan.clone();
     bad.movements[1].left[3].truncate(9);
-    tasks::io::write_json_atomic(&malformed, &bad).unwrap();
+    tasks::files::write_json_atomic(&malformed, &bad).unwrap();
     let empty = dir.join("empty.json");
     let mut none = small().plan.clone();
     none.movements.clear();
-    tasks::io::write_json_atomic(&empty, &none).unwrap();
+    tasks::files::write_json_atomic(&empty, &none).unwrap();
     for (file, says) in [
         (&empty, "movements is empty"),
         (&missing, "cannot read plan file"),

@@ -6,9 +6,9 @@ use backends::all_solvers;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use tasks::plan::ProblemOut;
+use tasks::planner::Progress;
+use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-use tasks::sequence::Progress;
-use tasks::solver_setup::build_solver;
 
 /// Output that never panics (issue 12, item 6): these shadow the standard macros in this file.
 /// A write to stdout or stderr that fails (a closed pipe: `bimanual plan ... | head -1`)
@@ -175,7 +175,7 @@ impl Progress for Printer {
     }
     fn observer(&mut self, problem: &str, solver: &str) -> Option<Box<dyn backends::Observer>> {
         // A line that updates on a terminal only (issue 14).
-        Some(Box::new(tasks::compare::LiveLine::new(format!(
+        Some(Box::new(tasks::study::compare::LiveLine::new(format!(
             "  {problem} {solver}"
         ))))
     }
@@ -352,11 +352,11 @@ fn run(cli: Cli) -> Result<()> {
             out,
             scenario,
         } => {
-            let p = tasks::io::read_plan(&plan)?;
-            let robot = tasks::io::plan_robot(&p, &plan)?;
-            let out = out.unwrap_or_else(|| tasks::view::default_output(&plan));
+            let p = tasks::plan::file::read_plan(&plan)?;
+            let robot = tasks::plan::file::plan_robot(&p, &plan)?;
+            let out = out.unwrap_or_else(|| tasks::report::view::default_output(&plan));
             let name = plan.display().to_string();
-            tasks::view::write_view(&p, &robot, &name, scenario.as_deref(), &out)?;
+            tasks::report::view::write_view(&p, &robot, &name, scenario.as_deref(), &out)?;
             println!("wrote {}", out.display());
             Ok(())
         }
@@ -371,7 +371,7 @@ fn run(cli: Cli) -> Result<()> {
 /// Compares each problem with its record as it is solved (issue 14).
 struct LiveRegress<'a> {
     printer: Printer,
-    comparer: Option<tasks::regress::Comparer<'a>>,
+    comparer: Option<tasks::study::regress::Comparer<'a>>,
     unsolved: Option<tasks::plan::UnsolvedOut>,
 }
 
@@ -401,7 +401,7 @@ impl Progress for LiveRegress<'_> {
 }
 
 fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: bool) -> Result<()> {
-    use tasks::regress::{Comparer, Golden, Provenance, Regression, Tolerances};
+    use tasks::study::regress::{Comparer, Golden, Provenance, Regression, Tolerances};
     let sc = Scenario::from_file(scenario)?;
     let text = std::fs::read_to_string(scenario)
         .with_context(|| format!("cannot read {}", scenario.display()))?;
@@ -409,7 +409,7 @@ fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: boo
     let old: Option<Golden> = if update && !golden.exists() {
         None
     } else {
-        Some(tasks::io::read_golden(golden)?)
+        Some(tasks::study::regress::read_golden(golden)?)
     };
     let prov = Provenance::of(&sc, &text, s.name());
     println!(
@@ -433,11 +433,11 @@ fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: boo
         comparer,
         unsolved: None,
     };
-    let run = tasks::sequence::plan_with(
+    let run = tasks::planner::plan_with(
         &sc,
         s.as_ref(),
         &mut live,
-        &tasks::sequence::PlanOptions { keep_going: true },
+        &tasks::planner::PlanOptions { keep_going: true },
     );
     if let Some(e) = &run.error {
         println!("the sequence stopped: {e}");
@@ -457,7 +457,7 @@ fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: boo
             );
         }
         let tol = old.map_or_else(Tolerances::default, |g| g.tolerances);
-        tasks::io::write_json_atomic(golden, &Golden::of(&run.plan, tol).with_provenance(prov))
+        tasks::files::write_json_atomic(golden, &Golden::of(&run.plan, tol).with_provenance(prov))
             .with_context(|| format!("cannot write {}", golden.display()))?;
         println!("recorded {}", golden.display());
         return Ok(());
@@ -486,7 +486,7 @@ fn compare_cmd(
     csv: Option<&std::path::Path>,
     profile: Option<&std::path::Path>,
 ) -> Result<()> {
-    use tasks::compare::{problem_lines, row_header, row_line, summary_lines, Event};
+    use tasks::study::compare::{problem_lines, row_header, row_line, summary_lines, Event};
     let mut sc = Scenario::from_file(path)?;
     if starts == Some(0) {
         anyhow::bail!("--starts must be at least 1");
@@ -505,7 +505,7 @@ fn compare_cmd(
     } else {
         solvers
     };
-    let opts = tasks::compare::CompareOptions {
+    let opts = tasks::study::compare::CompareOptions {
         solvers,
         problems,
         starts,
@@ -538,7 +538,7 @@ fn compare_cmd(
             }
         }
     };
-    let rep = tasks::compare::run(&sc, &opts, &mut Printer { timings: false }, &mut sink)?;
+    let rep = tasks::study::compare::run(&sc, &opts, &mut Printer { timings: false }, &mut sink)?;
     println!();
     for l in summary_lines(&rep) {
         println!("{l}");
@@ -547,19 +547,19 @@ fn compare_cmd(
         println!("the reference sequence is not a plan: {why}");
     }
     if let Some(f) = json {
-        tasks::io::write_json_atomic(f, &rep)
+        tasks::files::write_json_atomic(f, &rep)
             .with_context(|| format!("cannot write {}", f.display()))?;
         println!("wrote {}", f.display());
     }
     if let Some(f) = csv {
-        tasks::io::write_atomic(f, tasks::compare::csv(&rep).as_bytes())
+        tasks::files::write_atomic(f, tasks::study::compare::csv(&rep).as_bytes())
             .with_context(|| format!("cannot write {}", f.display()))?;
         println!("wrote {}", f.display());
     }
     if let Some(f) = profile {
-        let svg = tasks::compare::profile_svg(&rep)
+        let svg = tasks::study::compare::profile_svg(&rep)
             .map_err(|e| anyhow::anyhow!("drawing the performance profile: {e}"))?;
-        tasks::io::write_atomic(f, svg.as_bytes())
+        tasks::files::write_atomic(f, svg.as_bytes())
             .with_context(|| format!("cannot write {}", f.display()))?;
         println!("wrote {}", f.display());
     }
@@ -629,13 +629,13 @@ fn plan_cmd(
         anyhow::bail!("solver `{}`: {}", s.name(), s.available());
     }
     // The output folder must take the output before anything is solved (issue 12, item 7).
-    let set = tasks::io::OutputSet::prepare(out)
+    let set = tasks::plan::file::OutputSet::prepare(out)
         .with_context(|| format!("output folder `{}` cannot be written", out.display()))?;
-    let run = tasks::sequence::plan_with(
+    let run = tasks::planner::plan_with(
         &sc,
         s.as_ref(),
         &mut Printer { timings },
-        &tasks::sequence::PlanOptions { keep_going },
+        &tasks::planner::PlanOptions { keep_going },
     );
     let rows: Vec<ProblemOut> = run.problems().cloned().collect();
     // An error before any problem was solved (the scene at rest, a model): nothing is known.
@@ -647,13 +647,13 @@ fn plan_cmd(
     let mut p = run.plan;
     // The robot file named from the plan's folder, where `check` looks for it (issue 12,
     // item 5).
-    p.robot = tasks::io::robot_path_from(&p.robot, out);
+    p.robot = tasks::plan::file::robot_path_from(&p.robot, out);
     let file = out.join("plan.json");
     // A problem not solved (issue 14): no plan. What is known, marked incomplete, is kept as
     // `plan.failed.json`, like a plan that fails its check; the previous set stays.
     if let Some(inc) = &p.incomplete {
-        let failed = out.join(tasks::io::FAILED_PLAN);
-        tasks::io::write_json_atomic(&failed, &p)
+        let failed = out.join(tasks::plan::file::FAILED_PLAN);
+        tasks::files::write_json_atomic(&failed, &p)
             .with_context(|| format!("cannot write {}", failed.display()))?;
         print_table(rows.iter());
         let names: Vec<&str> = inc.unsolved.iter().map(|u| u.problem.as_str()).collect();
@@ -682,11 +682,11 @@ fn plan_cmd(
     }
     // The plan's own check, the same as `bimanual check`, whatever N_T (issue 12, item 9): a
     // plan that fails it replaces nothing; it is kept as `plan.failed.json` to be looked at.
-    let report = tasks::check::check_plan(&p, &sc.robot)
+    let report = tasks::verify::check_plan(&p, &sc.robot)
         .context("the plan made cannot be checked (a bug of the planner)")?;
     if !report.passed() {
-        let failed = out.join(tasks::io::FAILED_PLAN);
-        tasks::io::write_json_atomic(&failed, &p)
+        let failed = out.join(tasks::plan::file::FAILED_PLAN);
+        tasks::files::write_json_atomic(&failed, &p)
             .with_context(|| format!("cannot write {}", failed.display()))?;
         print!("{report}");
         anyhow::bail!(
@@ -699,14 +699,14 @@ fn plan_cmd(
     }
     // Every file is written before anything is printed (issue 12, item 6); the whole set
     // replaces the previous one, or nothing does.
-    tasks::io::write_json_atomic(set.staging().join("plan.json"), &p)
+    tasks::files::write_json_atomic(set.staging().join("plan.json"), &p)
         .with_context(|| format!("cannot write {}", file.display()))?;
-    let files = tasks::plots::write_plots(&p, &sc.robot, set.staging())
+    let files = tasks::report::plots::write_plots(&p, &sc.robot, set.staging())
         .with_context(|| format!("cannot write the plots in {}", out.display()))?;
     // The 3D view is part of the set (issue 15).
-    let view = out.join(tasks::view::VIEW_FILE);
-    let staged_view = set.staging().join(tasks::view::VIEW_FILE);
-    tasks::view::write_view(
+    let view = out.join(tasks::report::view::VIEW_FILE);
+    let staged_view = set.staging().join(tasks::report::view::VIEW_FILE);
+    tasks::report::view::write_view(
         &p,
         &sc.robot,
         &file.display().to_string(),
@@ -714,7 +714,7 @@ fn plan_cmd(
         &staged_view,
     )
     .with_context(|| format!("cannot write {}", view.display()))?;
-    let human = tasks::humanlike::humanlike(&p, &sc.robot)?;
+    let human = tasks::report::humanlike::humanlike(&p, &sc.robot)?;
     set.commit()
         .with_context(|| format!("cannot move the output into {}", out.display()))?;
     let st = &sc.settings;
@@ -726,8 +726,8 @@ fn plan_cmd(
         st.timing.td,
         st.timing.tb,
         match st.pose_mode {
-            tasks::families::PoseMode::Equality => "equalities".to_string(),
-            tasks::families::PoseMode::Squared => format!(
+            tasks::scenario::settings::PoseMode::Equality => "equalities".to_string(),
+            tasks::scenario::settings::PoseMode::Squared => format!(
                 "squared norms (|h1|^2 <= {} mm^2, |h2|^2 <= {})",
                 st.delta_pos, st.delta_or
             ),
@@ -753,14 +753,14 @@ fn check_terms_cmd(path: &std::path::Path) -> Result<()> {
         "derivatives of every term and family of `{}` at each problem's start, against central differences (tolerance 1e-6 on the Jacobian, 1e-5 on the Hessian, relative to 1 + |difference|)",
         sc.name
     );
-    println!("{}", tasks::check_terms::header());
-    let mut sink = |c: &tasks::check_terms::ProblemCheck| {
+    println!("{}", tasks::study::check_terms::header());
+    let mut sink = |c: &tasks::study::check_terms::ProblemCheck| {
         for l in c.lines() {
             println!("{l}");
         }
     };
     let (checks, stopped) =
-        tasks::check_terms::check_terms(&sc, &mut Printer { timings: false }, &mut sink)?;
+        tasks::study::check_terms::check_terms(&sc, &mut Printer { timings: false }, &mut sink)?;
     if let Some(e) = stopped {
         println!("the sequence stopped: {e}");
     }
@@ -784,11 +784,11 @@ fn check_terms_cmd(path: &std::path::Path) -> Result<()> {
 }
 
 fn check_cmd(path: &std::path::Path) -> Result<()> {
-    let plan = tasks::io::read_plan(path)?;
+    let plan = tasks::plan::file::read_plan(path)?;
     // The robot the plan was made with, found from the plan file and pinned by its hash
     // (issue 12, item 5).
-    let robot = tasks::io::plan_robot(&plan, path)?;
-    let report = tasks::check::check_plan(&plan, &robot)
+    let robot = tasks::plan::file::plan_robot(&plan, path)?;
+    let report = tasks::verify::check_plan(&plan, &robot)
         .with_context(|| format!("plan file `{}`", path.display()))?;
     print!("{report}");
     if !report.passed() {

@@ -2,7 +2,7 @@
 //! validated types of [`super`].
 
 use super::{Face, Goal, Grip, MovementKind, MovementSpec, Roles, SceneObject};
-use crate::problems::PlannerSettings;
+use crate::scenario::settings::PlannerSettings;
 use robot_model::{Arm, Robot, Solid, SolidKind};
 use serde::Deserialize;
 
@@ -26,9 +26,9 @@ pub(super) struct RawScenario {
     #[serde(default)]
     pub(super) start: RawStart,
     #[serde(default)]
-    pub(super) costs: crate::costs::load::RawCosts,
+    pub(super) costs: crate::terms::costs::load::RawCosts,
     #[serde(default)]
-    pub(super) rows: crate::costs::load::RawRows,
+    pub(super) rows: crate::terms::costs::load::RawRows,
     #[serde(default)]
     pub(super) parameters: std::collections::BTreeMap<String, f64>,
 }

@@ -95,7 +95,7 @@ pub fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
         schema: SCHEMA.into(),
         scenario: "synthetic".into(),
         robot: "builtin:aros".into(),
-        robot_sha256: tasks::io::sha256_hex(robot_model::AROS_TOML.as_bytes()),
+        robot_sha256: tasks::files::sha256_hex(robot_model::AROS_TOML.as_bytes()),
         table_height: robot.table_height,
         solver: "none".into(),
         settings: SettingsOut {
@@ -127,7 +127,7 @@ pub fn fill_samples(m: &mut MovementOut, n_t: usize) {
     let qf: [f64; 11] = s.thetaf.clone().try_into().unwrap();
     let qb: [f64; 11] = s.thetab.clone().map_or(q0, |b| b.try_into().unwrap());
     let taus: Vec<f64> = (0..=n_t).map(|i| i as f64 / n_t as f64).collect();
-    let qs = tasks::trajectory::sample_postures(&q0, &qf, &qb, s.tb, &taus);
+    let qs = tasks::motion::trajectory::sample_postures(&q0, &qf, &qb, s.tb, &taus);
     m.times = taus.iter().map(|t| s.t_start + t * s.td).collect();
     m.hand_path = qs
         .iter()

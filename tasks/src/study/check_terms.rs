@@ -12,8 +12,8 @@
 //! start comes from the answers before it).
 
 use crate::plan::{ProblemOut, UnsolvedOut};
+use crate::planner::{plan_with, PlanOptions, Progress};
 use crate::scenario::Scenario;
-use crate::sequence::{plan_with, PlanOptions, Progress};
 use nlp_core::{CheckOptions, FamilyCheck, Problem};
 
 /// One problem's check.
@@ -141,8 +141,8 @@ pub fn check_terms(
     sc: &Scenario,
     inner: &mut dyn Progress,
     sink: &mut dyn FnMut(&ProblemCheck),
-) -> Result<(Vec<ProblemCheck>, Option<String>), crate::solver_setup::SetupError> {
-    let solver = crate::solver_setup::build_solver(&sc.solver, None)?;
+) -> Result<(Vec<ProblemCheck>, Option<String>), crate::scenario::solver::SetupError> {
+    let solver = crate::scenario::solver::build_solver(&sc.solver, None)?;
     let mut c = Checker {
         inner,
         sink,

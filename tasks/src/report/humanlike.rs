@@ -24,8 +24,8 @@
 //!   maximum wider than the object during the approach and closes onto it at the end
 //!   (Jeannerod 1984; the maximum at about 60 to 80 % of the movement time).
 
-use crate::check::{parse_plan, MalformedPlan, Mov};
 use crate::plan::Plan;
+use crate::verify::{parse_plan, MalformedPlan, Mov};
 use robot_model::Robot;
 use serde::Serialize;
 use std::fmt;

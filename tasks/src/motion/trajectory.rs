@@ -28,9 +28,9 @@ pub fn direct(tau: f64) -> f64 {
 /// ends, 1 at `tau = t_b`.
 ///
 /// ```
-/// let b = tasks::trajectory::bounce(0.5, 0.5);
+/// let b = tasks::motion::trajectory::bounce(0.5, 0.5);
 /// assert!((b - 1.0).abs() < 1e-15);
-/// assert!(tasks::trajectory::bounce(1.0, 0.5).abs() < 1e-15);
+/// assert!(tasks::motion::trajectory::bounce(1.0, 0.5).abs() < 1e-15);
 /// ```
 pub fn bounce(tau: f64, tb: f64) -> f64 {
     // Exactly 0 at both ends (sin^2(pi) is 1.5e-32 in floating point), so that a movement ends

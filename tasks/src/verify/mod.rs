@@ -28,7 +28,7 @@
 //! the scene, or in the idle hand for a hand-over) or releases (`released`, in the idle hand) is
 //! measured as its declared solid (a held one from `idle_carried.cylinder`) against every
 //! sphere of the moving arm at every sample, and may be overlapped only as the contact
-//! schedule allows ([`ContactCheck`], [`crate::problems::ContactSchedule`]): nothing at all
+//! schedule allows ([`ContactCheck`], [`crate::scenario::semantics::ContactSchedule`]): nothing at all
 //! but the finger spheres, nothing before the schedule closes onto the contact, at most the
 //! depth at the contact posture (the end of a grasp, the start of a release), where each finger
 //! sphere's centre must be on or outside the surface. A grasped object is exempt only for the
@@ -43,12 +43,15 @@
 // plan) must fail them, which `value > tolerance` would not.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crate::kin::SPHERE_NAMES;
+use crate::motion::kin::SPHERE_NAMES;
 use crate::plan::Plan;
-use crate::problems::{ContactSchedule, FIRST_FINGER_SPHERE};
-use crate::sequence::{HELD_TOGETHER, HELD_TOGETHER_AXIS};
+use crate::scenario::semantics::{
+    ContactSchedule, FIRST_FINGER_SPHERE, HELD_TOGETHER, HELD_TOGETHER_AXIS,
+};
 use robot_model::convex::{clearance as convex_clearance, Ball, Convex, Shadow, TorsoSection};
 use robot_model::distance::point_ellipsoid;
+use robot_model::rest::torso_clearance;
+pub use robot_model::rest::PENETRATION_TOLERANCE;
 use robot_model::{Arm, PreparedSolid, Robot, Torso, N_JOINTS};
 use serde::Serialize;
 use std::fmt;
@@ -61,8 +64,6 @@ pub const JOINT_TOLERANCE: f64 = 1e-9;
 pub const POSITION_TOLERANCE: f64 = 1.0;
 /// Tolerance on the angle between `x7` and `z_tar` (degrees).
 pub const ORIENTATION_TOLERANCE_DEG: f64 = 2.0;
-/// A clearance below `-PENETRATION_TOLERANCE` (mm) is a collision.
-pub const PENETRATION_TOLERANCE: f64 = 1e-6;
 /// The 3D view's display rule (not `check`'s): it leaves out a grasped object where the last
 /// segment's normalised time exceeds this.
 pub const GRASP_TAU: f64 = 0.8;
@@ -77,109 +78,6 @@ mod validate;
 
 pub use validate::MalformedPlan;
 pub(crate) use validate::{parse_plan, Carried, Mov};
-
-/// Signed clearance of a sphere from the torso's elliptic cylinder (mm): the exact distance in
-/// the xy-plane from the centre to the ellipse (the root-find of
-/// [`robot_model::distance::point_ellipsoid`] on the cross-section), minus the radius.
-pub fn torso_clearance(torso: &Torso, p: [f64; 3], radius: f64) -> f64 {
-    let [sx, sy] = torso.semi_axes;
-    // A third axis far longer than the others with a zero third coordinate: the root-find then
-    // works on the ellipse of the cross-section only.
-    let y = [p[0] - torso.centre[0], p[1] - torso.centre[1], 0.0];
-    point_ellipsoid([sx, sy, 1e12], y).signed_distance - radius
-}
-
-/// A sphere of a body at rest (an arm's or a held object's): its name, centre and radius (mm).
-#[derive(Clone, Debug, PartialEq)]
-pub struct NamedSphere {
-    /// e.g. `right.f1_tip` or `magenta_column#3`.
-    pub name: String,
-    /// Centre in W (mm).
-    pub centre: [f64; 3],
-    /// Radius (mm).
-    pub radius: f64,
-}
-
-/// A penetration found by [`deepest_penetration`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct Penetration {
-    /// The sphere.
-    pub sphere: String,
-    /// `the torso`, `the table top`, ``object `x` `` or ``sphere `left.wrist` ``.
-    pub obstacle: String,
-    /// Depth (mm), positive.
-    pub depth: f64,
-}
-
-/// The spheres of `arm` at `q` (named `side.sphere`), then those of the objects it holds
-/// (`object#k`, frame 7 applied to their local centres).
-pub fn rest_spheres(
-    model: &robot_model::ArmModel,
-    q: &[f64; N_JOINTS],
-    held: &[(String, Vec<[f64; 3]>, f64)],
-) -> Vec<NamedSphere> {
-    let side = model.arm.key();
-    let pose = model.forward(q);
-    let mut out: Vec<NamedSphere> = (0..robot_model::N_SPHERES)
-        .map(|k| NamedSphere {
-            name: format!("{side}.{}", SPHERE_NAMES[k]),
-            centre: pose.spheres[k],
-            radius: pose.radii[k],
-        })
-        .collect();
-    for (name, local, radius) in held {
-        for (i, p) in local.iter().enumerate() {
-            out.push(NamedSphere {
-                name: format!("{name}#{}", i + 1),
-                centre: pose.frames[7].apply_f64(*p),
-                radius: *radius,
-            });
-        }
-    }
-    out
-}
-
-/// The deepest penetration beyond [`PENETRATION_TOLERANCE`] of `spheres` into the torso, the
-/// table top at `table` (but a held object's, named `object#k`), the `objects` (exact clearance from the declared solid) and the `others`
-/// (sphere against sphere); `None` when they are free of collision.
-pub fn deepest_penetration(
-    torso: &Torso,
-    table: f64,
-    spheres: &[NamedSphere],
-    objects: &[(String, robot_model::Solid)],
-    others: &[NamedSphere],
-) -> Option<Penetration> {
-    let mut worst: Option<Penetration> = None;
-    let mut see = |sphere: &str, obstacle: String, c: f64| {
-        if c < -PENETRATION_TOLERANCE && worst.as_ref().is_none_or(|w| -c > w.depth) {
-            worst = Some(Penetration {
-                sphere: sphere.to_string(),
-                obstacle,
-                depth: -c,
-            });
-        }
-    };
-    for s in spheres {
-        let (p, r) = (s.centre, s.radius);
-        see(&s.name, "the torso".into(), torso_clearance(torso, p, r));
-        // A held object's spheres (`object#k`) contain its cylinder, whose lowest point is
-        // measured against the table by the caller (`cylinder_above_plane`).
-        if !s.name.contains('#') {
-            see(&s.name, "the table top".into(), p[2] - r - table);
-        }
-        for (name, e) in objects {
-            see(&s.name, format!("object `{name}`"), e.exact_clearance(p, r));
-        }
-        for o in others {
-            let d = (0..3)
-                .map(|i| (p[i] - o.centre[i]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            see(&s.name, format!("sphere `{}`", o.name), d - r - o.radius);
-        }
-    }
-    worst
-}
 
 /// What a violation is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -278,7 +176,7 @@ pub struct MovementCheck {
 }
 
 /// The contact of a grasp or a release (issue 11): the only place where spheres may overlap an
-/// object, by no more than [`crate::problems::ContactSchedule::allowed_overlap`] (finger
+/// object, by no more than [`crate::scenario::semantics::ContactSchedule::allowed_overlap`] (finger
 /// spheres only, the most at the contact itself, where each sphere's centre must be on or
 /// outside the object's surface).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -699,7 +597,7 @@ fn check_sequence(
                 );
             }
             if let Some(last) = mov.segs.last() {
-                let end = |v: &[crate::check::validate::Seg]| {
+                let end = |v: &[crate::verify::validate::Seg]| {
                     v.iter().map(|s| s.t_start + s.td).fold(0.0, f64::max)
                 };
                 if !((end(sec) - (last.t_start + last.td).max(end(&mov.segs))).abs()
@@ -1065,7 +963,7 @@ pub(crate) struct Pair {
 }
 
 /// What the bodies of a movement are measured against, with the exemptions: the one source of
-/// [`check_plan`]'s clearances and of the 3D view's ([`crate::view`]).
+/// [`check_plan`]'s clearances and of the 3D view's ([`crate::report::view`]).
 ///
 /// Two representations of a held object: `declared` measures its cylinder itself (the plan's
 /// `carried.cylinder`, placed by frame 7), else the planner's model, the spheres of
@@ -1123,12 +1021,6 @@ fn solid_pair(body: &str, obstacle: &str, a: &dyn Convex, b: &dyn Convex) -> Pai
         a: s.a,
         b: s.b,
     }
-}
-
-/// The height (mm) of a held object's lowest point above the plane `z = height`: negative
-/// below (its depth).
-pub fn held_above_plane(solid: &PreparedSolid, height: f64) -> f64 {
-    robot_model::convex::lowest_point(solid)[2] - height
 }
 
 /// The held object's pair with the table top at `table` (exact, closed form: its lowest

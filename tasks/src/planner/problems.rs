@@ -1,70 +1,21 @@
 //! The paper's problems written in the modelling language: the final posture problem Pa
 //! (eqs. 6 to 10) and the bounce posture problem Pb (eqs. 11 to 15).
 
-use crate::costs::{add_terms, CostContext, CostUse};
 use crate::error::PlanError;
-use crate::expr::ProblemKind;
-use crate::families::{
-    CollisionRows, HeldLowestPoint, LiftOffRows, ObstacleRows, OtherArmRows, PoseMode, PoseRows,
-    TableRows, TargetRows, TorsoRows, TrajectoryJoints,
+use crate::motion::kin::{ArmKin, Layout};
+use crate::motion::trajectory::{bounce, direct, samples};
+use crate::planner::families::{
+    CollisionRows, HeldLowestPoint, LiftOffRows, ObstacleRows, OtherArmRows, PoseRows, TableRows,
+    TargetRows, TorsoRows, TrajectoryJoints,
 };
-use crate::kin::{ArmKin, Layout};
-use crate::trajectory::{bounce, direct, samples, Timing};
+use crate::scenario::semantics::{solid_top, TargetClearance, STANDING};
+use crate::scenario::settings::{PlannerSettings, PoseMode};
+use crate::terms::costs::{add_terms, CostContext};
+use crate::terms::expr::ProblemKind;
+use crate::terms::setting::ArmSetting;
 use nlp_core::{Class, IndexSet, Model, Sel, Vars};
-use robot_model::{ArmModel, CarriedObject, Robot, Solid, N_JOINTS};
+use robot_model::{Robot, N_JOINTS};
 use std::sync::Arc;
-
-/// Settings of the planner shared by every problem.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlannerSettings {
-    /// Duration and bounce time.
-    pub timing: Timing,
-    /// Number of time steps N_T: samples t_i = i T_d / N_T, i = 1..=N_T, carry the constraints.
-    pub n_t: usize,
-    /// Pose rows as squared norms (the paper) or equalities.
-    pub pose_mode: PoseMode,
-    /// Bound of `|h1|^2` (mm^2) in squared mode (HUMP's 1 mm^2, aros-facts.md).
-    pub delta_pos: f64,
-    /// Bound of `|h2|^2` in squared mode (the paper's delta = 1e-3).
-    pub delta_or: f64,
-    /// Clearance of the obstacle rows (mm; HUMP's 5, aros-facts.md).
-    pub obstacle_clearance: f64,
-    /// The approach clearance schedule eps(t) of eq. (14): `(tau_end, clearance)` pieces in
-    /// increasing `tau_end < 1`; after the last piece the clearance closes continuously onto the
-    /// contact at tau = 1 ([`TargetClearance`]; as printed the row is infeasible at tau = 1,
-    /// where the fingers touch the object: aros-facts.md, readings).
-    pub target_clearance: Vec<(f64, f64)>,
-    /// Solutions keep this far inside the arm's joint limits (rad; HUMP keeps 1 degree).
-    pub limit_margin: f64,
-    /// A user margin (mm) added on top to the torso, table, other-arm and target rows of a
-    /// bounce problem (default 0). Those rows hold at the samples only; what keeps them
-    /// between samples is the margins derived from the motion ([`sample_margins`], issue 11,
-    /// section 3), which replaced this setting's former 0.5 mm (it covered the toy-vehicle
-    /// task at N_T = 20, not a small scene at N_T = 7 or 10, which dipped 1 to 1.8 mm into the
-    /// table between samples).
-    pub sample_margin: f64,
-    /// Screening of the bounce problems (issue 6): solve with only the obstacle and other-arm
-    /// pairs that come within [`SCREEN_DISTANCE`] of contact along the direct movement, check
-    /// every row at the solution, and solve again with the pairs near the solution added while
-    /// any row is violated. The answer satisfies every row; the optimum may differ from the
-    /// unscreened one by the solver's tolerance. Off by default.
-    pub screening: bool,
-    /// Solve every problem by working sets ([`backends::working_set`]): first with the rows
-    /// that can become active within a short step of the start, then with the rows violated or
-    /// nearly active at each answer added, until the answer satisfies every row. Off by
-    /// default.
-    pub working_set: bool,
-    /// Starts of each bounce problem ([`backends::solve_multistart`]): its own start and
-    /// `bounce_starts - 1` perturbed copies, the best verified local optimum kept. These
-    /// problems have several local optima, and which one a solver reaches from one start is
-    /// chaotic (BENCHMARKS.md). Every cost term is non-negative, so a first start verified at
-    /// objective 0 ends the search. Default 8; 1 solves from the problem's start only.
-    pub bounce_starts: usize,
-    /// Half-width of the perturbation of each variable of the other starts (rad; default 0.3:
-    /// on the toy-vehicle task it reaches every bounce optimum that Ipopt's path reaches, and
-    /// better ones, within 8 starts; see BENCHMARKS.md).
-    pub start_spread: f64,
-}
 
 /// Screening keeps a pair whose gap (a lower bound on the distance between the sphere and the
 /// obstacle's surface, or between the two spheres, less the clearance) is below this at some
@@ -106,360 +57,6 @@ impl PairSet {
     }
 }
 
-impl Default for PlannerSettings {
-    fn default() -> Self {
-        Self {
-            timing: Timing::default(),
-            n_t: 20,
-            pose_mode: PoseMode::Equality,
-            delta_pos: 1.0,
-            delta_or: 1e-3,
-            obstacle_clearance: 5.0,
-            target_clearance: vec![(0.8, 50.0)],
-            limit_margin: 1f64.to_radians(),
-            sample_margin: 0.0,
-            screening: false,
-            working_set: false,
-            bounce_starts: 8,
-            start_spread: 0.3,
-        }
-    }
-}
-
-/// Bounds of the number of time steps N_T (issue 12, item 9). Below 2 the trajectory has no
-/// inner sample. Above [`N_T_MAX`] the bounce problems grow beyond what the planner solves in
-/// minutes on the project's 2-core machine: P1b takes 1.6 s at N_T = 100 (BENCHMARKS.md,
-/// "Scaling of movement 1's bounce problem"), about linear in N_T, so N_T = 1000 is about 16 s
-/// per bounce problem and a few minutes for the toy-vehicle task; `bimanual check` resamples at
-/// ten times N_T. A choice of this project.
-pub const N_T_MIN: usize = 2;
-/// See [`N_T_MIN`].
-pub const N_T_MAX: usize = 1000;
-/// Range of the movement duration T_d (s). The paper's movements last 1 s (section 3); the
-/// hand's speed grows as 1/T_d and its jerk as 1/T_d^3, so 0.1 s (ten times the paper's
-/// speeds) to 60 s covers every human-like movement and keeps the measures finite. A choice
-/// of this project.
-pub const TD_RANGE: (f64, f64) = (0.1, 60.0);
-/// Largest number of starts of a bounce problem (each start is a whole solve). A choice of
-/// this project.
-pub const BOUNCE_STARTS_MAX: usize = 1000;
-/// Largest margin inside the joint limits (rad): 0.2 rad (11.5 degrees) of ranges that are 140
-/// to 330 degrees wide (`robot-model/data/aros.toml`). A choice of this project.
-pub const LIMIT_MARGIN_MAX: f64 = 0.2;
-/// Largest user sample margin (mm), far beyond the dips between samples that the derived
-/// margins cover (a few mm at coarse N_T; [`PlannerSettings::sample_margin`]). A choice of
-/// this project.
-pub const SAMPLE_MARGIN_MAX: f64 = 100.0;
-/// Largest obstacle and target clearance (mm): about the arm's reach (Lu + Ll + Lh = 1044 mm,
-/// `robot-model/data/aros.toml`); a larger clearance keeps every obstacle out of reach. A
-/// choice of this project.
-pub const CLEARANCE_MAX: f64 = 1000.0;
-
-/// Memory the planner takes per row of its largest bounce problem (bytes), measured: the peak
-/// resident size of `bimanual plan scenarios/toy-vehicle.toml` (default settings, 2-core
-/// machine) is 22.7 MB at N_T = 20 and 89.1 MB at N_T = 200 (`/usr/bin/time -f %M`, issue 12),
-/// 0.37 MB more per step of N_T, whose largest bounce problem (P2b) has 507 rows per step:
-/// 730 bytes per row, rounded up.
-pub const BYTES_PER_ROW: f64 = 750.0;
-/// Memory the planner takes besides its rows (bytes): the same measurement's intercept
-/// (15 MB), rounded up.
-pub const BYTES_BASE: f64 = 20e6;
-/// The most memory a plan may be estimated to need (bytes): 4 GiB, a sixth of the project's
-/// 24 GiB machines, which builds and other users share. A choice of this project.
-pub const MEMORY_BOUND: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
-
-/// An upper bound of the rows of a bounce problem with `n_t` steps in a scene of `objects`
-/// objects: at each step, each sphere of the moving arm and of what it carries
-/// ([`robot_model::N_SPHERES`] + [`crate::expr::MAX_OBJECT_SPHERES`]) against the torso, the
-/// table, every object and each sphere of the idle arm and of what it holds; plus the joints
-/// (9) and the target clearance (one row per sphere of the arm).
-pub fn bounce_rows_bound(n_t: usize, objects: usize) -> usize {
-    bounce_rows_bound_with(n_t, objects, crate::expr::MAX_OBJECT_SPHERES)
-}
-
-/// [`bounce_rows_bound`] where a held object has up to `carried` spheres (a box's covering
-/// has up to [`crate::sequence::BOX_SPHERES`]).
-pub fn bounce_rows_bound_with(n_t: usize, objects: usize, carried: usize) -> usize {
-    let spheres = robot_model::N_SPHERES + carried;
-    n_t * (spheres * (2 + objects + spheres) + 9 + robot_model::N_SPHERES)
-}
-
-/// The memory (bytes) the planner is estimated to need for `n_t` steps and `objects` objects,
-/// a held object having up to `carried` spheres: [`BYTES_BASE`] + [`BYTES_PER_ROW`] per row of
-/// [`bounce_rows_bound_with`].
-pub fn memory_estimate(n_t: usize, objects: usize, carried: usize) -> f64 {
-    BYTES_BASE + BYTES_PER_ROW * bounce_rows_bound_with(n_t, objects, carried) as f64
-}
-
-impl PlannerSettings {
-    /// Checks the settings, naming the field at fault as the scenario file names it
-    /// (`n_t`, `limit_margin_deg`, `target_clearance[0][1]`) with its value in the file's
-    /// unit and the range it must be in: a [`PlanError::Setting`].
-    pub fn validate(&self) -> Result<(), PlanError> {
-        let bad = |field: &str, value: String, expected: String| PlanError::Setting {
-            field: field.to_string(),
-            value,
-            expected,
-        };
-        // 1e-300 as `1e-300`, not as 300 digits.
-        let num = |v: f64| {
-            if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
-                format!("{v:e}")
-            } else {
-                format!("{v}")
-            }
-        };
-        let within = |field: &str, v: f64, lo: f64, hi: f64, unit: &str| {
-            if v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(bad(
-                    field,
-                    format!("{}{unit}", num(v)),
-                    format!("{lo}{unit} to {hi}{unit}"),
-                ))
-            }
-        };
-        let (lo, hi) = TD_RANGE;
-        within("td", self.timing.td, lo, hi, " s")?;
-        if !(self.timing.tb > 0.0 && self.timing.tb < 1.0) {
-            return Err(bad(
-                "tb",
-                num(self.timing.tb),
-                "a fraction of T_d strictly between 0 and 1".into(),
-            ));
-        }
-        if !(N_T_MIN..=N_T_MAX).contains(&self.n_t) {
-            return Err(bad(
-                "n_t",
-                self.n_t.to_string(),
-                format!("{N_T_MIN} to {N_T_MAX}"),
-            ));
-        }
-        for (f, v, unit) in [
-            ("delta_pos", self.delta_pos, " mm^2"),
-            ("delta_or", self.delta_or, ""),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(bad(
-                    f,
-                    format!("{}{unit}", num(v)),
-                    "a positive number".into(),
-                ));
-            }
-        }
-        within(
-            "obstacle_clearance",
-            self.obstacle_clearance,
-            0.0,
-            CLEARANCE_MAX,
-            " mm",
-        )?;
-        if !(self.sample_margin >= 0.0 && self.sample_margin < SAMPLE_MARGIN_MAX) {
-            return Err(bad(
-                "sample_margin",
-                format!("{} mm", num(self.sample_margin)),
-                format!("0 mm to less than {SAMPLE_MARGIN_MAX} mm"),
-            ));
-        }
-        if !(1..=BOUNCE_STARTS_MAX).contains(&self.bounce_starts) {
-            return Err(bad(
-                "bounce_starts",
-                self.bounce_starts.to_string(),
-                format!("1 to {BOUNCE_STARTS_MAX}"),
-            ));
-        }
-        within(
-            "start_spread",
-            self.start_spread,
-            0.0,
-            std::f64::consts::PI,
-            " rad",
-        )?;
-        // The file gives this one in degrees.
-        if !(self.limit_margin >= 0.0 && self.limit_margin < LIMIT_MARGIN_MAX) {
-            return Err(bad(
-                "limit_margin_deg",
-                format!("{} deg", num(self.limit_margin.to_degrees())),
-                format!(
-                    "0 deg to less than {:.2} deg ({LIMIT_MARGIN_MAX} rad)",
-                    LIMIT_MARGIN_MAX.to_degrees()
-                ),
-            ));
-        }
-        let mut last = 0.0;
-        for (k, &(t, c)) in self.target_clearance.iter().enumerate() {
-            if !(t > last && t < 1.0) {
-                return Err(bad(
-                    &format!("target_clearance[{k}][0]"),
-                    num(t),
-                    format!("a tau_end above the previous piece's ({last}) and below 1 (the contact is at 1)"),
-                ));
-            }
-            if !(0.0..=CLEARANCE_MAX).contains(&c) {
-                return Err(bad(
-                    &format!("target_clearance[{k}][1]"),
-                    format!("{} mm", num(c)),
-                    format!("0 mm to {CLEARANCE_MAX} mm"),
-                ));
-            }
-            last = t;
-        }
-        Ok(())
-    }
-}
-
-/// The clearance rows of eq. (14) between the moving arm and the object it grasps (rows
-/// while the hand approaches and closes on it) or releases (while it opens and leaves), with
-/// the contact written into the schedule (issue 11).
-///
-/// With `u = tau` for a grasp and `u = 1 - tau` for a release (so that the contact is at
-/// `u = 1`), the settings' pieces give the approach clearance `eps_a(u)` up to their last end
-/// `u_0`; sphere `k`, whose clearance from the object at the contact posture is `c_k` (the
-/// final posture of a grasp, the start of a release), keeps at every sample
-///
-/// `eps_k(u) = eps_a(u) w(u) + min(c_k, 0) (1 - w(u))`,
-///
-/// with `w = 1` up to `u_0` and `w(u) = ((1 - u) / (1 - u_0))^3` after. The schedule is
-/// continuous, equals the approach clearance until `u_0` and the contact at `u = 1`, and
-/// approaches the contact to third order, faster than the movement itself, whose bounce term
-/// leaves the contact posture quadratically (the joints' velocity vanishes at the ends): the
-/// hand opens on the way and closes onto the surface at the end. A sphere away from the object at the contact (`c_k >= 0`) is
-/// never inside it; a finger sphere in contact overlaps it by at most `-c_k`, and by less the
-/// farther from the contact. Only finger spheres may be in contact: for the others
-/// `min(c_k, 0)` is replaced by 0, so a palm inside the object makes the problem infeasible.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TargetClearance {
-    /// The object, as declared, where it is during the movement.
-    pub shape: Solid,
-    /// The clearance it keeps over time.
-    pub schedule: ContactSchedule,
-}
-
-/// The schedule of [`TargetClearance`], apart from the object: what the planner's rows and
-/// `check` apply.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ContactSchedule {
-    /// The approach schedule `(u_from, u_to, clearance mm)`: contiguous pieces from `u = 0`.
-    pub pieces: Vec<(f64, f64, f64)>,
-    /// The contact is at the start (a release) rather than at the end (a grasp).
-    pub release: bool,
-}
-
-/// The first sphere of the fingers in an arm's sphere list (spheres 7 to 15 of
-/// aros-facts.md's list, 0-based 6 to 14): the spheres that may touch a grasped object.
-pub const FIRST_FINGER_SPHERE: usize = 6;
-
-impl TargetClearance {
-    /// For a grasp: the settings' schedule from tau = 0, then the closing onto the object.
-    pub fn grasp(shape: Solid, settings: &PlannerSettings) -> Self {
-        Self {
-            shape,
-            schedule: ContactSchedule::new(&settings.target_clearance, false),
-        }
-    }
-
-    /// For a release: the grasp schedule mirrored in time (the hand opens, then leaves).
-    pub fn release(shape: Solid, settings: &PlannerSettings) -> Self {
-        Self {
-            shape,
-            schedule: ContactSchedule::new(&settings.target_clearance, true),
-        }
-    }
-}
-
-impl ContactSchedule {
-    /// From the settings' `(tau_end, clearance)` pieces (`target_clearance`).
-    pub fn new(target_clearance: &[(f64, f64)], release: bool) -> Self {
-        let mut from = 0.0;
-        let pieces = target_clearance
-            .iter()
-            .map(|&(to, c)| {
-                let p = (from, to, c);
-                from = to;
-                p
-            })
-            .collect();
-        Self { pieces, release }
-    }
-
-    /// `u` of `tau`: the time towards the contact.
-    fn u(&self, tau: f64) -> f64 {
-        if self.release {
-            1.0 - tau
-        } else {
-            tau
-        }
-    }
-
-    /// The approach clearance and the ramp weight `(eps_a(u), w(u))` at `tau`.
-    pub fn approach(&self, tau: f64) -> (f64, f64) {
-        let u = self.u(tau);
-        let Some(&(_, u0, last)) = self.pieces.last() else {
-            // No schedule: nothing but the contact.
-            return (0.0, 0.0);
-        };
-        if let Some(&(_, _, c)) = self
-            .pieces
-            .iter()
-            .find(|(a, b, _)| u >= *a - 1e-12 && u <= *b + 1e-12)
-        {
-            return (c, 1.0);
-        }
-        let s = ((1.0 - u) / (1.0 - u0)).clamp(0.0, 1.0);
-        (last, s * s * s)
-    }
-
-    /// The clearance `eps_k(tau)` (mm) of sphere `k` whose clearance at the contact posture is
-    /// `contact` (mm).
-    pub fn clearance(&self, tau: f64, k: usize, contact: f64) -> f64 {
-        let (eps, w) = self.approach(tau);
-        let touch = if (FIRST_FINGER_SPHERE..robot_model::N_SPHERES).contains(&k) {
-            contact.min(0.0)
-        } else {
-            0.0
-        };
-        eps * w + touch * (1.0 - w)
-    }
-
-    /// The overlap with the object (mm, `>= 0`) that the schedule allows sphere `k` at `tau`:
-    /// what `check` accepts.
-    pub fn allowed_overlap(&self, tau: f64, k: usize, contact: f64) -> f64 {
-        (-self.clearance(tau, k, contact)).max(0.0)
-    }
-}
-
-/// An obstacle of a problem.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Obstacle {
-    /// The scene object's name (row labels use it).
-    pub name: String,
-    /// Its solid, as declared.
-    pub shape: Solid,
-    /// The carried object's spheres are exempt against it (the support an object is placed on).
-    pub exempt_carried: bool,
-    /// The carried object rests on it at the start (issue 16: the base lifted from its
-    /// stand): its spheres are exempt against it, and its lowest point keeps above the
-    /// obstacle's top instead (the table row's floor, [`held_floor`]), which keeps it clear
-    /// of the whole obstacle.
-    pub carried_rests: bool,
-}
-
-impl Obstacle {
-    /// Whether the carried object's spheres are exempt against it.
-    pub fn carried_exempt(&self) -> bool {
-        self.exempt_carried || self.carried_rests
-    }
-}
-
-/// The highest point of a solid (mm): exact for a box, an upper bound (its bounding box's) for
-/// a cylinder or an ellipsoid that is not upright.
-pub fn solid_top(s: &Solid) -> f64 {
-    let r = s.rotation();
-    let h = s.kind.half_extents();
-    s.centre[2] + (0..3).map(|j| r[2][j].abs() * h[j]).sum::<f64>()
-}
-
 /// The height above which the carried object's lowest point keeps ([`TableRows::held_floor`]):
 /// the table top, or the top of the obstacle it rests on at the start.
 pub fn held_floor(robot: &Robot, setting: &ArmSetting) -> f64 {
@@ -469,52 +66,6 @@ pub fn held_floor(robot: &Robot, setting: &ArmSetting) -> f64 {
         .filter(|o| o.carried_rests)
         .map(|o| solid_top(&o.shape))
         .fold(robot.table_height, f64::max)
-}
-
-/// The other arm, at rest during this arm's movement.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct OtherArm {
-    /// Its sphere centres in W (mm), its carried object's included.
-    pub spheres: Vec<[f64; 3]>,
-    /// Their radii (mm).
-    pub radii: Vec<f64>,
-}
-
-/// What one arm's problem is about.
-#[derive(Clone, Debug)]
-pub struct ArmSetting {
-    /// The arm's model.
-    pub arm: ArmModel,
-    /// The start posture theta_0 (rad).
-    pub theta0: [f64; N_JOINTS],
-    /// What the hand holds.
-    pub carried: Option<CarriedObject>,
-    /// The obstacles.
-    pub obstacles: Vec<Obstacle>,
-    /// The other arm.
-    pub other: OtherArm,
-    /// Cost terms with their weights.
-    pub costs: Vec<CostUse>,
-    /// Rows of the obstacles and the target as the smooth relaxation
-    /// ([`ArmSetting::inscribed`]) rather than exact distances to the declared solids.
-    pub relaxed: bool,
-}
-
-impl ArmSetting {
-    /// The smooth relaxation of the setting (issue 11): the obstacle and target rows of the
-    /// ellipsoids inscribed in the declared solids ([`robot_model::PreparedSolid::relaxed_row`],
-    /// the model before issue 11). Its rows are smooth everywhere and weaker than the declared
-    /// solids'; the planner solves it first and then the true problem from its
-    /// answer, which is already feasible and optimal when no row of a declared rim, edge or
-    /// corner binds (then in 0 iterations). Solvers started at the home posture get lost in
-    /// the kinks of the exact distances (P1a: 19.95 rad^2 with Ipopt, no answer with the SQP,
-    /// against 1.6646 through the relaxation).
-    pub fn inscribed(&self) -> Self {
-        Self {
-            relaxed: true,
-            ..self.clone()
-        }
-    }
 }
 
 /// The target of a final posture problem.
@@ -661,7 +212,7 @@ fn add_collisions(
 }
 
 /// Adds the scenario's cost terms (`setting.costs`) through the registry of
-/// [`crate::costs`]: no term is named here.
+/// [`crate::terms::costs`]: no term is named here.
 fn add_costs(
     m: &mut Model,
     kin: &Arc<ArmKin>,
@@ -1195,10 +746,6 @@ pub fn add_bounce_arm_with(
     Ok((theta, kin))
 }
 
-/// A held object whose lowest point is closer than this to the table (or a support's top) at
-/// the start stands on it (mm).
-pub const STANDING: f64 = 1e-3;
-
 /// The family `lift_off` ([`LiftOffRows`]) when the held object stands on the table, or on
 /// the support it rests on ([`held_floor`]), at the start posture.
 fn add_lift_off(
@@ -1218,7 +765,7 @@ fn add_lift_off(
     let (mut low, mut grad) = ([0.0], vec![0.0; n]);
     autodiff::jacobian(&f, &x0, &mut low, &mut grad);
     // The smoothed row puts the object at most HELD_TABLE_SMOOTHING times its slack lower.
-    let slack = crate::families::HELD_TABLE_SMOOTHING
+    let slack = crate::planner::families::HELD_TABLE_SMOOTHING
         * setting.carried.as_ref().map_or(0.0, |o| o.lowest_slack());
     if low[0] - held_floor(robot, setting) >= STANDING + slack {
         return Ok(());
@@ -1451,7 +998,7 @@ pub fn sphere_motion(
     };
     let taus: Vec<f64> = (0..=nf).map(|j| j as f64 / nf as f64).collect();
     let p: Vec<Vec<[f64; 3]>> =
-        crate::trajectory::sample_postures(&theta0, &thetaf, &thetab, tb, &taus)
+        crate::motion::trajectory::sample_postures(&theta0, &thetaf, &thetab, tb, &taus)
             .iter()
             .map(|q| kin.spheres(q))
             .collect();
@@ -1778,7 +1325,7 @@ pub fn sample_margins(
     need.table = table_of(ns);
     for k in 0..ns {
         let r = radii[k];
-        let d = d_of(&|c| crate::check::torso_clearance(t, *c, 0.0), k);
+        let d = d_of(&|c| robot_model::rest::torso_clearance(t, *c, 0.0), k);
         let w = row_between(
             n_t,
             s,

@@ -6,6 +6,8 @@
 //! movement). The samples (`times`, `joints`, `hand_path`) are the segments evaluated at the
 //! planner's resolution; `bimanual check` resamples the segments itself.
 
+pub mod file;
+
 use serde::{Deserialize, Serialize};
 
 /// The schema name written in every plan.

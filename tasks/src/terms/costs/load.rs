@@ -8,9 +8,9 @@
 //! `max`) are checked the same way ([`resolve_rows`]).
 
 use super::{lookup, names, valid_name, CostUse, RowBounds};
-use crate::expr::{CheckEnv, EvalCtx, ExprTerm, ProblemKind, MAX_OBJECT_SPHERES};
-use crate::kin::{ArmKin, Layout};
-use crate::trajectory::{bounce, direct, samples};
+use crate::motion::kin::{ArmKin, Layout};
+use crate::motion::trajectory::{bounce, direct, samples};
+use crate::terms::expr::{CheckEnv, EvalCtx, ExprTerm, ProblemKind, MAX_OBJECT_SPHERES};
 use robot_model::{Arm, CarriedObject, Robot};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -110,7 +110,7 @@ pub fn check_parameters(p: &BTreeMap<String, f64>) -> Result<(), (String, String
                 "a parameter name is letters, digits and `_`, not starting with a digit".into(),
             ));
         }
-        if RESERVED.contains(&k.as_str()) || crate::expr::is_point_name(k) {
+        if RESERVED.contains(&k.as_str()) || crate::terms::expr::is_point_name(k) {
             return Err((field, format!("`{k}` is the name of a constant or a point")));
         }
         if !v.is_finite() {
@@ -220,7 +220,7 @@ pub fn resolve(
                     td: env.td,
                     tb: env.tb,
                 };
-                let msg = |e: crate::expr::ExprError| {
+                let msg = |e: crate::terms::expr::ExprError| {
                     (
                         format!("{field}.expr"),
                         format!("term `{}`, column {}: {}", t.name, e.column, e.message),
@@ -315,7 +315,7 @@ pub fn resolve_rows(
             td: env.td,
             tb: env.tb,
         };
-        let msg = |e: crate::expr::ExprError| {
+        let msg = |e: crate::terms::expr::ExprError| {
             (
                 format!("{field}.expr"),
                 format!("row `{}`, column {}: {}", r.name, e.column, e.message),
@@ -341,7 +341,7 @@ fn dry_run(
     env: &LoadEnv,
     kind: ProblemKind,
     term: &ExprTerm,
-) -> Result<(), crate::expr::ExprError> {
+) -> Result<(), crate::terms::expr::ExprError> {
     let arm = env.robot.arm(Arm::Right);
     let home = arm.home();
     let taus = samples(env.n_t);

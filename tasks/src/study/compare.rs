@@ -11,10 +11,10 @@
 //! Dolan-More performance profile ([`Report::profile`], [`profile_svg`]).
 
 use crate::plan::TermOut;
-use crate::regress::Tolerances;
+use crate::planner::{plan_with, PlanOptions, Progress};
+use crate::scenario::solver::build_solver;
 use crate::scenario::Scenario;
-use crate::sequence::{plan_with, PlanOptions, Progress};
-use crate::solver_setup::build_solver;
+use crate::study::regress::Tolerances;
 use backends::Solver;
 use nlp_core::Problem;
 use serde::{Deserialize, Serialize};
@@ -257,7 +257,7 @@ impl Runner<'_, '_> {
             return Err(solver.available().to_string());
         }
         // Through the relaxation, as the planner solves (issue 11).
-        crate::sequence::solve_through_relaxation(p, relaxed, |q, start| {
+        crate::planner::solve_through_relaxation(p, relaxed, |q, start| {
             if kind == "bounce" && self.opts.starts > 1 {
                 let o = backends::MultiStartOptions {
                     starts: self.opts.starts,
@@ -463,7 +463,7 @@ pub fn run(
     opts: &CompareOptions,
     inner: &mut dyn Progress,
     sink: &mut dyn FnMut(Event<'_>),
-) -> Result<Report, crate::solver_setup::SetupError> {
+) -> Result<Report, crate::scenario::solver::SetupError> {
     let reference = build_solver(&sc.solver, None)?;
     let mut solvers = Vec::new();
     for name in &opts.solvers {

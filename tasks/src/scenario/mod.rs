@@ -2,15 +2,18 @@
 //! and the solver. The format is documented in the README; `scenarios/toy-vehicle.toml` is the
 //! paper's task.
 
-use crate::costs::CostUse;
-use crate::families::PoseMode;
-use crate::problems::PlannerSettings;
-use crate::trajectory::Timing;
+use crate::motion::trajectory::Timing;
+use crate::scenario::settings::PlannerSettings;
+use crate::scenario::settings::PoseMode;
+use crate::terms::costs::CostUse;
 use robot_model::{Arm, Robot, Solid, SolidKind};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 mod raw;
+pub mod semantics;
+pub mod settings;
+pub mod solver;
 use raw::{line_col, movement, object, start_posture, RawScenario};
 
 /// What is wrong with a scenario.
@@ -206,7 +209,7 @@ pub enum MovementKind {
     /// Both arms at once (issue 16): the hand holding `object` carries it so that its centre
     /// ends at `to` while the other hand reaches for it there and grasps it with `grip`; one
     /// joint final posture problem and one joint bounce problem of both arms
-    /// (`tasks::sequence::both`). (A [`MovementKind::Transport`] of both arms carries an object
+    /// (`tasks::planner::both`). (A [`MovementKind::Transport`] of both arms carries an object
     /// both hands hold.)
     HandOver {
         /// The object.
@@ -219,7 +222,7 @@ pub enum MovementKind {
     /// Both hands reach and grasp at once (issue 16), each its own goal: two objects, or one
     /// object with both hands (a bimanual grasp, which a [`MovementKind::Transport`] of both
     /// arms then carries); one joint final posture problem and one joint bounce problem with
-    /// both hands free (`tasks::sequence::both`).
+    /// both hands free (`tasks::planner::both`).
     ReachBoth {
         /// The right hand's goal.
         right: Goal,
@@ -364,11 +367,11 @@ fn solver_spec(t: &toml::Table) -> Result<SolverSpec, (String, String)> {
     };
     let names: Vec<String> = spec.sections.keys().cloned().collect();
     for n in names {
-        let solver = match crate::solver_setup::build_solver(&spec, Some(&n)) {
+        let solver = match crate::scenario::solver::build_solver(&spec, Some(&n)) {
             Ok(s) => s,
             Err(e) => {
                 let field = match &e {
-                    crate::solver_setup::SetupError::Option { option, .. } => {
+                    crate::scenario::solver::SetupError::Option { option, .. } => {
                         format!("solver.{n}.{option}")
                     }
                     _ => format!("solver.{n}"),
@@ -379,15 +382,16 @@ fn solver_spec(t: &toml::Table) -> Result<SolverSpec, (String, String)> {
         // Ipopt knows its options only when a solve starts: one tiny solve tells, so that a
         // wrong option is an error of this file, not an unsolved problem (issue 12, item 10).
         if n.starts_with("ipopt") && solver.available().is_available() {
-            if let Err((option, message)) = crate::solver_setup::probe_options(solver.as_ref()) {
+            if let Err((option, message)) = crate::scenario::solver::probe_options(solver.as_ref())
+            {
                 // Refused as a set: find the option that is refused on its own.
                 let option = option.or_else(|| {
                     spec.sections[&n].iter().find_map(|(k, v)| {
                         let mut one = spec.clone();
                         one.sections
                             .insert(n.clone(), toml::Table::from_iter([(k.clone(), v.clone())]));
-                        let s = crate::solver_setup::build_solver(&one, Some(&n)).ok()?;
-                        crate::solver_setup::probe_options(s.as_ref())
+                        let s = crate::scenario::solver::build_solver(&one, Some(&n)).ok()?;
+                        crate::scenario::solver::probe_options(s.as_ref())
                             .is_err()
                             .then(|| k.clone())
                     })
@@ -414,7 +418,7 @@ pub struct Scenario {
     /// The robot file, resolved against the scenario's folder (`builtin:aros` for the shipped
     /// one).
     pub robot_source: String,
-    /// SHA-256 of the robot description's text ([`crate::io::sha256_hex`]).
+    /// SHA-256 of the robot description's text ([`crate::files::sha256_hex`]).
     pub robot_sha256: String,
     /// Planner settings.
     pub settings: PlannerSettings,
@@ -467,7 +471,7 @@ impl Scenario {
             (
                 Robot::aros(),
                 raw.robot.clone(),
-                crate::io::sha256_hex(robot_model::AROS_TOML.as_bytes()),
+                crate::files::sha256_hex(robot_model::AROS_TOML.as_bytes()),
             )
         } else {
             let p = dir.map_or_else(|| PathBuf::from(&raw.robot), |d| d.join(&raw.robot));
@@ -486,7 +490,7 @@ impl Scenario {
             (
                 robot,
                 p.display().to_string(),
-                crate::io::sha256_hex(text.as_bytes()),
+                crate::files::sha256_hex(text.as_bytes()),
             )
         };
         let s = &raw.settings;
@@ -567,12 +571,13 @@ impl Scenario {
             .iter()
             .any(|m| m.kind.grips().iter().any(|g| matches!(g, Grip::Box { .. })))
         {
-            crate::sequence::BOX_SPHERES
+            crate::scenario::semantics::BOX_SPHERES
         } else {
-            crate::expr::MAX_OBJECT_SPHERES
+            crate::terms::expr::MAX_OBJECT_SPHERES
         };
-        let memory = crate::problems::memory_estimate(settings.n_t, objects.len(), carried);
-        if memory > crate::problems::MEMORY_BOUND {
+        let memory =
+            crate::scenario::settings::memory_estimate(settings.n_t, objects.len(), carried);
+        if memory > crate::scenario::settings::MEMORY_BOUND {
             let gib = |b: f64| b / (1024.0 * 1024.0 * 1024.0);
             return Err(invalid(
                 "settings.n_t".into(),
@@ -580,9 +585,9 @@ impl Scenario {
                     "is {} with {} objects: the bounce problems would have up to {} rows and need about {:.1} GiB, above the bound of {:.0} GiB (README, \"Bad input\"); lower n_t or use fewer objects",
                     settings.n_t,
                     objects.len(),
-                    crate::problems::bounce_rows_bound_with(settings.n_t, objects.len(), carried),
+                    crate::scenario::settings::bounce_rows_bound_with(settings.n_t, objects.len(), carried),
                     gib(memory),
-                    gib(crate::problems::MEMORY_BOUND)
+                    gib(crate::scenario::settings::MEMORY_BOUND)
                 ),
             ));
         }
@@ -603,13 +608,13 @@ impl Scenario {
             .map(|o| (o.name.clone(), o.shape.clone()))
             .collect();
         let spheres = [Arm::Right, Arm::Left]
-            .map(|arm| crate::check::rest_spheres(robot.arm(arm), &start[arm_slot(arm)], &[]));
+            .map(|arm| robot_model::rest::rest_spheres(robot.arm(arm), &start[arm_slot(arm)], &[]));
         for (arm, given) in [
             (Arm::Right, raw.start.right_deg.is_some()),
             (Arm::Left, raw.start.left_deg.is_some()),
         ] {
             let k = arm_slot(arm);
-            if let Some(p) = crate::check::deepest_penetration(
+            if let Some(p) = robot_model::rest::deepest_penetration(
                 &robot.torso,
                 robot.table_height,
                 &spheres[k],
@@ -651,7 +656,7 @@ impl Scenario {
     }
 }
 
-/// The cost terms of both kinds of problem (`crate::costs::load`), then their extra rows
+/// The cost terms of both kinds of problem (`crate::terms::costs::load`), then their extra rows
 /// (`[[rows.*]]`), errors as `(field, message)`.
 fn cost_terms(
     raw: &RawScenario,
@@ -660,8 +665,8 @@ fn cost_terms(
     settings: &PlannerSettings,
     path: &str,
 ) -> Result<(Vec<CostUse>, Vec<CostUse>), (String, String)> {
-    use crate::costs::load::{check_parameters, resolve, resolve_rows, LoadEnv};
-    use crate::expr::ProblemKind;
+    use crate::terms::costs::load::{check_parameters, resolve, resolve_rows, LoadEnv};
+    use crate::terms::expr::ProblemKind;
     check_parameters(&raw.parameters)?;
     let env = LoadEnv {
         path,

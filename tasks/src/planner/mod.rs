@@ -2,32 +2,35 @@
 //! movement ended, the idle arm at rest in the other-arm rows, and held objects moving with
 //! their hands, so that the scene changes along the sequence.
 
+use crate::motion::trajectory::sample_postures;
 use crate::plan::{
     CarriedOut, EvaluationsOut, FamilyOut, HeldBoxOut, HeldCylinderOut, IncompleteOut, MovementOut,
     ObjectOut, Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut,
     WorkingSetOut, SCHEMA,
 };
-use crate::problems::{
-    bounce_posture_with, final_posture, sample_margins, screen_pairs, ArmSetting, BetweenSamples,
-    Obstacle, OtherArm, PoseTarget, SampleMargins, TargetClearance, MARGIN_PROGRESS, MARGIN_ROUNDS,
-    SCREEN_DISTANCE,
+use crate::planner::problems::{
+    bounce_posture_with, final_posture, sample_margins, screen_pairs, BetweenSamples, PoseTarget,
+    SampleMargins, MARGIN_PROGRESS, MARGIN_ROUNDS, SCREEN_DISTANCE,
 };
+use crate::scenario::semantics::{rests_on, TargetClearance, BOX_SPHERES};
 use crate::scenario::{Grip, MovementKind, MovementSpec, Scenario, SceneObject};
-use crate::trajectory::sample_postures;
+use crate::terms::setting::{ArmSetting, Obstacle, OtherArm};
 use crate::PlanError;
 use backends::{Solver, Start};
 use nlp_core::Problem;
 use robot_model::{Arm, CarriedObject, Frame, HeldShape, N_JOINTS};
 
 mod both;
-pub use both::{HELD_TOGETHER, HELD_TOGETHER_AXIS};
+pub mod families;
+pub mod problems;
+pub mod toy_vehicle;
 
 /// The most spheres a carried cylinder is covered with (issue 11: the count in 1..=this with the
 /// smallest largest excess, [`CarriedObject::covering`]; the cap is the expression
 /// vocabulary's `object1..object5`). aros-facts.md's model, "the carried column as 5 spheres
 /// of radius 45 on its axis", lies inside the column (12.6 mm short of its surface between two
 /// spheres); the covering contains it.
-const CARRIED_SPHERES: usize = crate::expr::MAX_OBJECT_SPHERES;
+const CARRIED_SPHERES: usize = crate::terms::expr::MAX_OBJECT_SPHERES;
 
 /// A screened solution is accepted when no row of the full problem is violated by more than
 /// this (the backends' default feasibility tolerance of their recheck).
@@ -333,8 +336,9 @@ impl Planner<'_> {
                 spread: settings.start_spread,
                 threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
                 // 0 bounds the objective below only when every term is non-negative
-                // (built-ins, provably non-negative expressions: crate::costs).
-                lower_bound: crate::costs::all_nonnegative(&self.sc.costs_bounce).then_some(0.0),
+                // (built-ins, provably non-negative expressions: crate::terms::costs).
+                lower_bound: crate::terms::costs::all_nonnegative(&self.sc.costs_bounce)
+                    .then_some(0.0),
                 ..backends::MultiStartOptions::default()
             };
             backends::solve_multistart(self.solver, p, start, &opts).map(|ms| {
@@ -385,9 +389,9 @@ impl Planner<'_> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
         let p = final_posture(name, robot, setting, target, settings)?.compile()?;
         let turned = self.turned_start(name, setting, target)?;
-        let relaxed = crate::problems::relaxation_settings(
+        let relaxed = crate::planner::problems::relaxation_settings(
             settings,
-            turned.is_none() && crate::problems::orientation_far(setting, target),
+            turned.is_none() && crate::planner::problems::orientation_far(setting, target),
         );
         let mut q =
             final_posture(name, robot, &setting.inscribed(), target, &relaxed)?.compile()?;
@@ -398,7 +402,7 @@ impl Planner<'_> {
     }
 
     /// Where the hand is turned far from `target` at the start ([`orientation_far`]): the
-    /// posture that reaches it through [`crate::problems::turn_in_steps`], each step's pose
+    /// posture that reaches it through [`crate::planner::problems::turn_in_steps`], each step's pose
     /// solved without the obstacles from the previous answer, as the start of the final
     /// posture problem's relaxation; `None` when the hand is not turned far or a step is not
     /// solved (the relaxation then starts where it would, with the squared pose rows).
@@ -408,13 +412,13 @@ impl Planner<'_> {
         setting: &ArmSetting,
         target: &PoseTarget,
     ) -> Result<Option<Vec<f64>>, PlanError> {
-        if !crate::problems::orientation_far(setting, target) {
+        if !crate::planner::problems::orientation_far(setting, target) {
             return Ok(None);
         }
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
         let free = setting.inscribed();
         let mut x: Option<Vec<f64>> = None;
-        for t in crate::problems::turn_in_steps(setting, target) {
+        for t in crate::planner::problems::turn_in_steps(setting, target) {
             let mut p = final_posture(name, robot, &free, &t, settings)?.compile()?;
             if let Some(x) = &x {
                 p.set_start(x)?;
@@ -681,7 +685,7 @@ impl Planner<'_> {
         world: &World,
         arm: Arm,
         skip: &[usize],
-        costs: &[crate::costs::CostUse],
+        costs: &[crate::terms::costs::CostUse],
     ) -> ArmSetting {
         let robot = &self.sc.robot;
         // What the moving arm holds, where it is now: an object it rests on is its support.
@@ -789,19 +793,6 @@ impl Planner<'_> {
             }
         }
     }
-}
-
-/// Whether the held object `held` (in W) rests on `support`: its lowest point is at the
-/// support's top, within [`crate::problems::STANDING`], and the two touch (issue 16: the base
-/// on its stand).
-fn rests_on(held: &robot_model::PreparedSolid, support: &robot_model::Solid) -> bool {
-    let low = robot_model::convex::lowest_point(held)[2];
-    let top = crate::problems::solid_top(support);
-    (low - top).abs() <= crate::problems::STANDING
-        && robot_model::convex::clearance(held, &support.prepared())
-            .clearance
-            .abs()
-            <= crate::problems::STANDING
 }
 
 /// One round of the fixed point between samples (issue 11, section 3) after an answer whose
@@ -919,12 +910,6 @@ fn target_out(t: &PoseTarget) -> TargetOut {
         approach: t.approach,
     }
 }
-
-/// The most spheres of a held box's covering ([`CarriedObject::box_covering`]): 16 cover the
-/// toy vehicle's base (500 x 500 x 30 mm) at most 74.6 mm beyond a face, where 9 would be
-/// 104 mm and 25 would be 57 mm; every sphere adds rows against the torso and each obstacle
-/// at each sample. A choice of this project.
-pub const BOX_SPHERES: usize = 16;
 
 /// The object's covering spheres in the hand frame 7 of posture `frame7`, for an object whose
 /// centre in W is given (its orientation as declared).
@@ -1105,8 +1090,8 @@ pub fn plan_with(
             tb: s.timing.tb,
             n_t: s.n_t,
             pose_mode: match s.pose_mode {
-                crate::families::PoseMode::Equality => "equality".into(),
-                crate::families::PoseMode::Squared => "squared".into(),
+                crate::scenario::settings::PoseMode::Equality => "equality".into(),
+                crate::scenario::settings::PoseMode::Squared => "squared".into(),
             },
             obstacle_clearance: s.obstacle_clearance,
             target_clearance: s.target_clearance.clone(),
@@ -1142,7 +1127,7 @@ impl Planner<'_> {
                     })
                 })
                 .collect();
-            crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &held)
+            robot_model::rest::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &held)
         };
         let first = mv.arm.unwrap_or(Arm::Right);
         for arm in [first, other(first)] {
@@ -1164,8 +1149,8 @@ impl Planner<'_> {
             // What the arm holds against the table: its lowest point (exact).
             for i in world.held_by(arm) {
                 if let Some(h) = world.hold(i, arm) {
-                    let c = crate::check::held_above_plane(&h.spheres.solid(&f7), table);
-                    if c < -crate::check::PENETRATION_TOLERANCE {
+                    let c = robot_model::rest::held_above_plane(&h.spheres.solid(&f7), table);
+                    if c < -robot_model::rest::PENETRATION_TOLERANCE {
                         return Err(PlanError::RestCollision {
                             movement: index,
                             name: mv.name.clone(),
@@ -1177,15 +1162,15 @@ impl Planner<'_> {
                     }
                 }
             }
-            let found = crate::check::deepest_penetration(
+            let found = robot_model::rest::deepest_penetration(
                 torso,
                 table,
-                &crate::check::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &[]),
+                &robot_model::rest::rest_spheres(robot.arm(arm), &world.posture[slot(arm)], &[]),
                 &supports,
                 &[],
             )
             .or_else(|| {
-                crate::check::deepest_penetration(
+                robot_model::rest::deepest_penetration(
                     torso,
                     table,
                     &spheres(arm, true),
@@ -1194,7 +1179,7 @@ impl Planner<'_> {
                 )
             })
             .or_else(|| {
-                crate::check::deepest_penetration(
+                robot_model::rest::deepest_penetration(
                     torso,
                     table,
                     &spheres(arm, false),

@@ -11,11 +11,11 @@
 //!   objects as the outlines of their ellipsoids' projections, the torso, the table top.
 //!
 //! Rendered with plotters' SVG backend into a string (text as `<text>` elements: no font files
-//! needed) and written with [`crate::io::write_atomic`].
+//! needed) and written with [`crate::files::write_atomic`].
 
-use crate::check::{parse_plan, MalformedPlan, Mov};
-use crate::humanlike::{peaks, profile, HandProfile, PEAK_FRACTION, SAMPLES_PER_SEGMENT};
 use crate::plan::Plan;
+use crate::report::humanlike::{peaks, profile, HandProfile, PEAK_FRACTION, SAMPLES_PER_SEGMENT};
+use crate::verify::{parse_plan, MalformedPlan, Mov};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -111,7 +111,7 @@ pub fn write_plots(plan: &Plan, robot: &Robot, dir: &Path) -> Result<Vec<PathBuf
                 message: e.to_string(),
             })?;
             let path = dir.join(&name);
-            crate::io::write_atomic(&path, svg.as_bytes()).map_err(|source| PlotError::Io {
+            crate::files::write_atomic(&path, svg.as_bytes()).map_err(|source| PlotError::Io {
                 path: path.clone(),
                 source,
             })?;
@@ -478,7 +478,7 @@ fn arm_circles(
     robot: &Robot,
     arm: Arm,
     q: &[f64; 11],
-    carried: Option<&crate::check::Carried>,
+    carried: Option<&crate::verify::Carried>,
 ) -> (Circles, Circles) {
     let pose = robot.arm(arm).forward(q);
     let spheres = (0..robot_model::N_SPHERES)

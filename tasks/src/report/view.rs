@@ -5,7 +5,7 @@
 //! (`movements[].times`, `right`, `left`) both arms' frame origins 0..7, the finger frame
 //! origins k,8..k,11, the palm's axes, the 15 sphere centres, the pose and spheres of every
 //! object in a hand, and the smallest clearance of the moving arm with the sphere and the
-//! obstacle it is between (the rules of [`crate::check`], at the plan's samples); per movement
+//! obstacle it is between (the rules of [`crate::verify`], at the plan's samples); per movement
 //! the bounce postures (ghosts), the targets and the objects' poses. The page receives this as
 //! JSON data ([`ViewData`]) and only draws it: it does no kinematics. Between two samples of a
 //! movement it interpolates the drawn positions linearly (display only); the clearance shown is
@@ -22,24 +22,24 @@
 //! ([`Shapes::from_scenario_file`]; `bimanual plan` passes it, `bimanual view --scenario`) the
 //! declared shapes are also checked against the plan's.
 
-use crate::check::{parse_plan, Carried, Geometry, MalformedPlan};
-use crate::kin::SPHERE_NAMES;
+use crate::motion::kin::SPHERE_NAMES;
 use crate::plan::Plan;
+use crate::verify::{parse_plan, Carried, Geometry, MalformedPlan};
 use robot_model::{euler_rotation, Arm, ArmModel, Frame, Robot, N_JOINTS};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The vendored three.js bundle (three.js and OrbitControls as the global `THREE`).
-pub const THREE_BUNDLE: &str = include_str!("../assets/three.bundle.min.js");
+pub const THREE_BUNDLE: &str = include_str!("../../assets/three.bundle.min.js");
 /// three.js's licence, kept beside the bundle.
-pub const THREE_LICENSE: &str = include_str!("../assets/three.LICENSE");
+pub const THREE_LICENSE: &str = include_str!("../../assets/three.LICENSE");
 /// The npm version of three.js in [`THREE_BUNDLE`] (pinned in `scripts/vendor-three.sh`).
 pub const THREE_VERSION: &str = "0.187.0";
 /// The viewer script.
-const VIEW_JS: &str = include_str!("../assets/view.js");
+const VIEW_JS: &str = include_str!("../../assets/view.js");
 /// The viewer's style.
-const VIEW_CSS: &str = include_str!("../assets/view.css");
+const VIEW_CSS: &str = include_str!("../../assets/view.css");
 /// The schema of the page's data.
 pub const VIEW_SCHEMA: &str = "bimanual-view/1";
 /// The file name `bimanual view` writes beside the plan, and `bimanual plan` into its folder.
@@ -462,7 +462,7 @@ fn colour_of(name: &str, i: usize) -> String {
 }
 
 /// The smallest clearance of the moving arm and what it carries at posture `q` (a held object
-/// as its cylinder), by [`crate::check`]'s pairs and exemptions (`check::Geometry`): the
+/// as its cylinder), by [`crate::verify`]'s pairs and exemptions (`check::Geometry`): the
 /// object being grasped or released is left out (`check` measures it against its contact
 /// schedule), so are a support for the held object and the idle hand's object in a hand-over.
 fn clearance(geometry: &Geometry, q: &[f64; N_JOINTS], t: f64) -> Option<ClearanceView> {
@@ -910,7 +910,7 @@ pub fn write_view(
         None => Shapes::none(),
     };
     let data = view_data(plan, robot, &shapes, plan_file)?;
-    crate::io::write_atomic(out, render_html(&data).as_bytes()).map_err(|source| ViewError::Io {
+    crate::files::write_atomic(out, render_html(&data).as_bytes()).map_err(|source| ViewError::Io {
         path: out.to_path_buf(),
         source,
     })

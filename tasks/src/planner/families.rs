@@ -6,8 +6,9 @@
 //! other-arm rows are the members of one group ([`CollisionRows`]), so their spheres are
 //! computed once for all four. Rows are `h <= 0` as in the paper.
 
-use crate::kin::ArmKin;
-use crate::problems::margin_at;
+use crate::motion::kin::ArmKin;
+use crate::planner::problems::margin_at;
+use crate::scenario::settings::PoseMode;
 use autodiff::Scalar;
 use nlp_core::Block;
 use robot_model::frame::{add, dot, scale, sub};
@@ -29,7 +30,7 @@ pub struct TorsoRows {
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
     /// The between-samples margin (mm) per sample and sphere, `[step][k]`
-    /// ([`crate::problems::SampleMargins`]); empty: none.
+    /// ([`crate::planner::problems::SampleMargins`]); empty: none.
     pub between: Vec<Vec<f64>>,
     /// The paper's row (the semi-axes inflated by the radius, smooth, a relaxation: the
     /// inflated ellipse lies inside the offset one) instead of the exact distance.
@@ -43,7 +44,7 @@ pub struct TableRows {
     /// Height of the table top in W (mm).
     pub height: f64,
     /// The height (mm) the held object's lowest point keeps above: the table top, or the top
-    /// of the support it rests on at the start ([`crate::problems::Obstacle::carried_rests`]).
+    /// of the support it rests on at the start ([`crate::terms::setting::Obstacle::carried_rests`]).
     pub held_floor: f64,
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
@@ -293,7 +294,7 @@ impl Block for CollisionRows {
 
 /// Eq. (14) with the contact (issue 11): sphere `k` keeps the clearance `eps_k(tau_i)` from
 /// the object being grasped or released (its declared solid, exact distance), at every sample
-/// that carries a row ([`crate::problems::ContactSchedule::clearance`]).
+/// that carries a row ([`crate::scenario::semantics::ContactSchedule::clearance`]).
 pub struct TargetRows {
     /// The arm.
     pub kin: Arc<ArmKin>,
@@ -347,17 +348,6 @@ impl Block for TargetRows {
             out[k] = self.row(&p[k], radii[k], self.clearance[i][k]);
         }
     }
-}
-
-/// How the target pose enters a final posture problem.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PoseMode {
-    /// The paper's reading: `|h1|^2 <= delta_pos` and `|h2|^2 <= delta_or` (two rows).
-    Squared,
-    /// True equalities: `h1 = 0` (3 rows), `x7 . u = x7 . v = 0` for two unit vectors `u, v`
-    /// orthogonal to `z_tar` (2 rows), and `x7 . z_tar >= 0` (one row, against the flipped
-    /// hand). Full rank where the squared form's gradient vanishes.
-    Equality,
 }
 
 /// The target pose: the hand's grasp point `H + d_HO z7` at `x_tar` and its axis `x7` along

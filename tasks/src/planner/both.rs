@@ -25,16 +25,15 @@ use super::{
     another_round, bounce_segment, carried_out, carried_spheres, object_out, other, slot, with_arm,
     Hold, Planner, World,
 };
-use crate::costs::CostUse;
-use crate::families::solid_row;
-use crate::kin::ArmKin;
+use crate::motion::kin::ArmKin;
+use crate::motion::trajectory::sample_postures;
 use crate::plan::{MovementOut, ObjectOut, ProblemOut, SecondArmOut, SegmentOut};
-use crate::problems::{
-    add_bounce_arm_with, add_final_arm, sample_margins, ArmSetting, OtherArm, SampleMargins,
-    TargetClearance,
-};
+use crate::planner::families::solid_row;
+use crate::planner::problems::{add_bounce_arm_with, add_final_arm, sample_margins, SampleMargins};
+use crate::scenario::semantics::{TargetClearance, HELD_TOGETHER, HELD_TOGETHER_AXIS};
 use crate::scenario::{Goal, Grip, MovementSpec, Roles};
-use crate::trajectory::sample_postures;
+use crate::terms::costs::CostUse;
+use crate::terms::setting::{ArmSetting, OtherArm};
 use crate::PlanError;
 use autodiff::Scalar;
 use nlp_core::{Block, IndexSet, Model, Problem, Vars};
@@ -63,7 +62,7 @@ struct ArmsRows {
     /// by the target rows of the hand that grasps it, or by each arm's own rows).
     spheres: usize,
     margin: f64,
-    /// The between-samples margins (mm), `[i][a * spheres + b]` ([`crate::problems::arms_margins`]);
+    /// The between-samples margins (mm), `[i][a * spheres + b]` ([`crate::planner::problems::arms_margins`]);
     /// empty: none.
     between: Vec<Vec<f64>>,
 }
@@ -89,7 +88,7 @@ impl ArmsRows {
                 pr[a][1] - pl[b][1],
                 pr[a][2] - pl[b][2],
             ];
-            let between = crate::problems::margin_at(&self.between, i, r);
+            let between = crate::planner::problems::margin_at(&self.between, i, r);
             out[r] = -(dot(d, d)).sqrt() + (rr[a] + rl[b] + self.margin + between);
         }
     }
@@ -111,7 +110,7 @@ impl Block for ArmsRows {
 /// The receiving hand's clearance from the cylinder held by the other hand, at the other
 /// hand's posture of the same sample: the sphere's centre is taken into the holder's frame 7,
 /// where the cylinder is fixed, and measured as the one-arm target rows measure it
-/// ([`crate::families::TargetRows`]).
+/// ([`crate::planner::families::TargetRows`]).
 struct HeldTargetRows {
     receiver: Arc<ArmKin>,
     holder: Arc<ArmKin>,
@@ -120,7 +119,7 @@ struct HeldTargetRows {
     n_first: usize,
     /// The held cylinder in the holder's frame 7.
     local: PreparedSolid,
-    /// Clearance per sample and sphere (mm), [`crate::problems::ContactSchedule`].
+    /// Clearance per sample and sphere (mm), [`crate::scenario::semantics::ContactSchedule`].
     clearance: Vec<Vec<f64>>,
     relaxed: bool,
 }
@@ -207,13 +206,6 @@ struct HeldTogetherRows {
     axis_bound: f64,
 }
 
-/// How far apart (mm) the object's centre may be as the two hands hold it: the grip's give, a
-/// choice of this project (twice `check`'s 1 mm tolerance on a grasp point).
-pub const HELD_TOGETHER: f64 = 2.0;
-/// How far apart the object's axis may be as the two hands hold it: the chord of 2 degrees
-/// (`check`'s tolerance on x7).
-pub const HELD_TOGETHER_AXIS: f64 = 0.034_904_812_874_567; // 2 sin(1 deg)
-
 impl Block for HeldTogetherRows {
     fn eval<S: Scalar>(&self, index: &[usize], x: &[S], out: &mut [S]) {
         let i = index.first().copied().unwrap_or(0);
@@ -239,7 +231,7 @@ impl Block for HeldTogetherRows {
 struct Part {
     arm: Arm,
     setting: ArmSetting,
-    target: crate::problems::PoseTarget,
+    target: crate::planner::problems::PoseTarget,
 }
 
 /// What a movement of both arms adds to its joint bounce problem beyond each arm's part and
@@ -259,8 +251,8 @@ impl Planner<'_> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
         let far = parts
             .iter()
-            .any(|p| crate::problems::orientation_far(&p.setting, &p.target));
-        let relaxed_settings = crate::problems::relaxation_settings(settings, far);
+            .any(|p| crate::planner::problems::orientation_far(&p.setting, &p.target));
+        let relaxed_settings = crate::planner::problems::relaxation_settings(settings, far);
         let build = |relaxed: bool| -> Result<Problem, PlanError> {
             let mut m = Model::new(name);
             let mut vars: Vec<(Vars, Arc<ArmKin>)> = Vec::new();
@@ -319,7 +311,7 @@ impl Planner<'_> {
         // the object in the other hand (`target_clearance` of a hand-over, `held_together`)
         // have none; `check` judges them.
         let settings_b: [ArmSetting; 2] = std::array::from_fn(|k| setting(k, false));
-        let margins_at = |x: Option<&[f64]>| -> [crate::problems::BetweenSamples; 3] {
+        let margins_at = |x: Option<&[f64]>| -> [crate::planner::problems::BetweenSamples; 3] {
             let xk = |k: usize| x.map(|x| if k == 0 { &x[..n_first] } else { &x[n_first..] });
             let arm = |k: usize| {
                 sample_margins(
@@ -332,7 +324,7 @@ impl Planner<'_> {
                     xk(k),
                 )
             };
-            let moving = |k: usize| crate::problems::MovingArm {
+            let moving = |k: usize| crate::planner::problems::MovingArm {
                 setting: &settings_b[k],
                 thetaf: &thetaf[k],
                 free_hand: free[k],
@@ -341,7 +333,7 @@ impl Planner<'_> {
             [
                 arm(0),
                 arm(1),
-                crate::problems::arms_margins([moving(0), moving(1)], settings),
+                crate::planner::problems::arms_margins([moving(0), moving(1)], settings),
             ]
         };
         let build = |relaxed: bool, margins: &[SampleMargins; 3]| -> Result<Problem, PlanError> {
@@ -569,7 +561,7 @@ impl Planner<'_> {
             .map(|(p, r)| world_cylinder.exact_clearance(*p, r))
             .collect();
         let n_t = settings.n_t;
-        let clearance: Vec<Vec<f64>> = crate::trajectory::samples(n_t)
+        let clearance: Vec<Vec<f64>> = crate::motion::trajectory::samples(n_t)
             .iter()
             .map(|&t| {
                 (0..N_SPHERES)
@@ -580,7 +572,7 @@ impl Planner<'_> {
         let (ends, way) = self.ways(&parts, &thetaf);
         let extra = |m: &mut Model, vars: &[(Vars, Arc<ArmKin>)], relaxed: bool| {
             if n_t > 1 {
-                let sphere_names: Vec<&str> = crate::kin::SPHERE_NAMES.to_vec();
+                let sphere_names: Vec<&str> = crate::motion::kin::SPHERE_NAMES.to_vec();
                 m.constraints(
                     "target_clearance",
                     IndexSet::range("i", 1..n_t).times_named("k", &sphere_names),
@@ -963,7 +955,7 @@ fn add_arms_rows(
     margin: f64,
     between: Vec<Vec<f64>>,
 ) -> Result<(), PlanError> {
-    let names: Vec<String> = crate::kin::SPHERE_NAMES
+    let names: Vec<String> = crate::motion::kin::SPHERE_NAMES
         .iter()
         .map(|s| s.to_string())
         .collect();

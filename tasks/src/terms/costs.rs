@@ -10,16 +10,16 @@
 //! Terms are found by name in a process-wide registry: each built-in term registers itself
 //! below, where it is defined ([`BUILTINS`]), and a user's crate adds its own with
 //! [`register`] before loading a scenario (`tasks/examples/custom_cost.rs`). Terms written as
-//! expressions in the scenario ([`crate::expr`]) need no registration.
+//! expressions in the scenario ([`crate::terms::expr`]) need no registration.
 //!
 //! The scenario's extra constraint rows (`[[rows.final]]`, `[[rows.bounce]]`) travel with the
 //! terms: a [`CostUse`] with [`CostUse::row`] set is a constraint family of the problem, named
 //! after the row, `min <= expr <= max`, one row or one per sample.
 
 use crate::error::PlanError;
-use crate::expr::{EvalCtx, ExprError, ExprTerm, ProblemKind};
-use crate::kin::ArmKin;
-use crate::problems::ArmSetting;
+use crate::motion::kin::ArmKin;
+use crate::terms::expr::{EvalCtx, ExprError, ExprTerm, ProblemKind};
+use crate::terms::setting::ArmSetting;
 use autodiff::Scalar;
 use nlp_core::{Block, Class, IndexSet, Model, Sel};
 use std::sync::{Arc, OnceLock, RwLock};
@@ -239,12 +239,14 @@ pub fn add_terms(m: &mut Model, costs: &[CostUse], ctx: &CostContext) -> Result<
                 return Err(PlanError::UnknownCost {
                     cost: c.name.clone(),
                     problem: ctx.problem.to_string(),
+                    known: names().join(", "),
                 })
             }
             (None, None) => {
                 let t = lookup(&c.name).ok_or_else(|| PlanError::UnknownCost {
                     cost: c.name.clone(),
                     problem: ctx.problem.to_string(),
+                    known: names().join(", "),
                 })?;
                 if !t.applies_to().allows(ctx.kind) {
                     return Err(PlanError::CostNotApplicable {

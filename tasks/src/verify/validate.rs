@@ -1,8 +1,8 @@
 //! Validation of a plan before checking, plotting or measuring it: every vector has its length
 //! and every number is finite; the validated movement can be sampled at any time.
 
+use crate::motion::trajectory::{bounce, direct, joint_at};
 use crate::plan::{CarriedOut, MovementOut, Plan, SegmentOut};
-use crate::trajectory::{bounce, direct, joint_at};
 use robot_model::{Arm, PreparedSolid, Solid, SolidKind, N_JOINTS};
 
 /// A plan that cannot be checked: the field at fault and what is wrong with it, e.g.
@@ -78,7 +78,7 @@ pub(crate) struct Seg {
 impl Seg {
     fn parse(f: &str, s: &SegmentOut) -> Result<Self, MalformedPlan> {
         let td = finite(&format!("{f}.td"), s.td)?;
-        let (lo, hi) = crate::problems::TD_RANGE;
+        let (lo, hi) = crate::scenario::settings::TD_RANGE;
         if !(lo..=hi).contains(&td) {
             return Err(bad(
                 format!("{f}.td"),
@@ -474,7 +474,7 @@ fn posture_in(segs: &[Seg], t: f64) -> [f64; N_JOINTS] {
 pub(crate) fn parse_plan(plan: &Plan) -> Result<Vec<Mov>, MalformedPlan> {
     finite("table_height", plan.table_height)?;
     // The planner's bounds (issue 12, item 9): `check` samples ten times N_T per segment.
-    use crate::problems::{N_T_MAX, N_T_MIN};
+    use crate::scenario::settings::{N_T_MAX, N_T_MIN};
     if !(N_T_MIN..=N_T_MAX).contains(&plan.settings.n_t) {
         return Err(bad(
             "settings.n_t",

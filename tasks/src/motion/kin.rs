@@ -1,26 +1,8 @@
 //! How a problem's variables become postures of one arm-hand, and the spheres at a posture.
 
 use autodiff::Scalar;
+pub use robot_model::SPHERE_NAMES;
 use robot_model::{ArmModel, CarriedObject, Vec3, N_JOINTS};
-
-/// Names of the 15 spheres of an arm-hand (see `robot_model::ArmModel::sphere_centres`).
-pub const SPHERE_NAMES: [&str; 15] = [
-    "upper_arm",
-    "elbow",
-    "forearm",
-    "wrist",
-    "palm_low",
-    "palm_high",
-    "f1_base",
-    "f2_base",
-    "f3_base",
-    "f1_mid",
-    "f2_mid",
-    "f3_mid",
-    "f1_tip",
-    "f2_tip",
-    "f3_tip",
-];
 
 /// Which joints the variables are.
 #[derive(Clone, Debug)]
@@ -97,7 +79,7 @@ impl ArmKin {
                     } else {
                         S::cst(theta0[j])
                     };
-                    crate::trajectory::joint_at(theta0[j], thetaf[j], xb, g, b)
+                    crate::motion::trajectory::joint_at(theta0[j], thetaf[j], xb, g, b)
                 })
             }
         }

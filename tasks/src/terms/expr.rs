@@ -24,7 +24,7 @@
 
 pub mod parse;
 
-use crate::kin::{ArmKin, Layout, SPHERE_NAMES};
+use crate::motion::kin::{ArmKin, Layout, SPHERE_NAMES};
 use autodiff::Scalar;
 use nlp_core::Block;
 use parse::{Ast, AstKind};

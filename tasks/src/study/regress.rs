@@ -14,6 +14,7 @@ use crate::plan::{Plan, ProblemOut, TermOut, UnsolvedOut};
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::path::{Path, PathBuf};
 
 /// Schema name of the golden files written.
 pub const GOLDEN_SCHEMA: &str = "bimanual-golden/2";
@@ -93,12 +94,12 @@ impl Tolerances {
 /// parse.
 pub fn toml_hash(text: &str) -> String {
     match text.parse::<toml::Table>() {
-        Ok(t) => crate::io::sha256_hex(
+        Ok(t) => crate::files::sha256_hex(
             serde_json::to_string(&sorted(serde_json::to_value(t).unwrap_or_default()))
                 .unwrap_or_default()
                 .as_bytes(),
         ),
-        Err(_) => crate::io::sha256_hex(text.as_bytes()),
+        Err(_) => crate::files::sha256_hex(text.as_bytes()),
     }
 }
 
@@ -840,4 +841,153 @@ pub fn compare_with(golden: &Golden, plan: &Plan, provenance: Option<&Provenance
 /// [`compare_with`] without provenance.
 pub fn compare(golden: &Golden, plan: &Plan) -> Regression {
     compare_with(golden, plan, None)
+}
+
+/// Why a golden file cannot be used (issue 12, item 10): the file and the field at fault.
+#[derive(Debug, thiserror::Error)]
+#[error("golden file `{path}`: {field}{message}")]
+pub struct GoldenFileError {
+    /// The file.
+    pub path: PathBuf,
+    /// The field's path (`tolerances.kkt`, `problems[3].name`) followed by `: `, or empty.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Reads a golden file and validates it: its schema, JSON with no unknown or repeated field,
+/// every tolerance finite and non-negative, every problem named once with a finite objective.
+pub fn read_golden(path: impl AsRef<Path>) -> Result<Golden, GoldenFileError> {
+    let path = path.as_ref();
+    // Schema 2 (issue 14) adds provenance, answers and terms; schema 1 is still read.
+    let schema_ok = |s: &str| s == GOLDEN_SCHEMA || s == GOLDEN_SCHEMA_V1;
+    let err = |field: &str, message: String| GoldenFileError {
+        path: path.to_path_buf(),
+        field: if field.is_empty() {
+            String::new()
+        } else {
+            format!("`{field}`: ")
+        },
+        message,
+    };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| err("", format!("cannot read it: {e}")))?;
+    let json =
+        |e: serde_json::Error| err("", format!("line {}, column {}: {e}", e.line(), e.column()));
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(json)?;
+    if let Some(s) = v.get("schema").and_then(|s| s.as_str()) {
+        if !schema_ok(s) {
+            return Err(err(
+                "schema",
+                format!("is `{s}`, expected `{GOLDEN_SCHEMA}` (or `{GOLDEN_SCHEMA_V1}`)"),
+            ));
+        }
+    }
+    // Unknown fields: the record's types accept extra fields, a golden file must not have any.
+    let known = |value: &serde_json::Value, field: &str, keys: &[&str]| {
+        if let Some(o) = value.as_object() {
+            if let Some(k) = o.keys().find(|k| !keys.contains(&k.as_str())) {
+                return Err(err(
+                    field,
+                    format!("unknown field `{k}` (known: {})", keys.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    };
+    known(
+        &v,
+        "",
+        &[
+            "schema",
+            "scenario",
+            "solver",
+            "provenance",
+            "tolerances",
+            "problems",
+        ],
+    )?;
+    known(
+        &v["tolerances"],
+        "tolerances",
+        &[
+            "objective_rel",
+            "objective_abs",
+            "feasibility",
+            "kkt",
+            "posture",
+        ],
+    )?;
+    if let Some(ps) = v["problems"].as_array() {
+        for (i, p) in ps.iter().enumerate() {
+            known(
+                p,
+                &format!("problems[{i}]"),
+                &[
+                    "name",
+                    "n",
+                    "m",
+                    "status",
+                    "objective",
+                    "max_violation",
+                    "kkt_residual",
+                    "terms",
+                    "x",
+                ],
+            )?;
+        }
+    }
+    // serde_json keeps the last of a repeated key in a `Value`; the typed parse refuses it.
+    let g: Golden = serde_json::from_str(&text).map_err(json)?;
+    if !schema_ok(&g.schema) {
+        return Err(err(
+            "schema",
+            format!(
+                "is `{}`, expected `{GOLDEN_SCHEMA}` (or `{GOLDEN_SCHEMA_V1}`)",
+                g.schema
+            ),
+        ));
+    }
+    let t = &g.tolerances;
+    for (f, x) in [
+        ("objective_rel", t.objective_rel),
+        ("objective_abs", t.objective_abs),
+        ("feasibility", t.feasibility),
+        ("kkt", t.kkt),
+        ("posture", t.posture),
+    ] {
+        if !(x >= 0.0 && x.is_finite()) {
+            return Err(err(
+                &format!("tolerances.{f}"),
+                format!("is {x}, expected a finite number >= 0"),
+            ));
+        }
+    }
+    if g.problems.is_empty() {
+        return Err(err(
+            "problems",
+            "is empty: a record has at least one problem".into(),
+        ));
+    }
+    for (i, p) in g.problems.iter().enumerate() {
+        if let Some(j) = g.problems[..i].iter().position(|q| q.name == p.name) {
+            return Err(err(
+                &format!("problems[{i}].name"),
+                format!("`{}` is recorded twice (also problems[{j}])", p.name),
+            ));
+        }
+        if !p.objective.is_finite() {
+            return Err(err(
+                &format!("problems[{i}].objective"),
+                format!("is {}, expected a finite number", p.objective),
+            ));
+        }
+        if !(p.max_violation >= 0.0 && p.max_violation.is_finite()) {
+            return Err(err(
+                &format!("problems[{i}].max_violation"),
+                format!("is {}, expected a finite number >= 0", p.max_violation),
+            ));
+        }
+    }
+    Ok(g)
 }

@@ -4,7 +4,8 @@
 //! Objects are the cylinders and boxes they are (issue 11): the planner's rows measure the exact
 //! distance to them ([`robot_model::Solid`]).
 
-use crate::problems::{ArmSetting, Obstacle, OtherArm, PoseTarget};
+use crate::planner::problems::PoseTarget;
+use crate::terms::setting::{ArmSetting, Obstacle, OtherArm};
 use crate::PlanError;
 use robot_model::{Arm, Robot, Solid};
 
