@@ -1,8 +1,8 @@
-//! Movements of both arms at once (issue 16): the hand-over in which the hand that holds the
-//! object carries it to the meeting point while the other hand reaches for it there; the
-//! carry of an object both hands hold; the reach in which both hands grasp at once, each its
-//! own goal (two objects, or one with both hands), each hand's contact schedule against its
-//! own object in the joint bounce problem.
+//! The joint problems of the movements of both arms at once (issue 16), which the kinds
+//! [`hand_over`](super::kinds::hand_over), [`carry_both`](super::kinds::carry_both) and
+//! [`reach_both`](super::kinds::reach_both) are made of: each arm's part, the joint final and
+//! bounce problems with their fixed point between samples, the rows between the two arms, and
+//! the movement's record.
 //!
 //! Both arms move during one interval `T_d` with the same time law (the paper's eqs. 3 to 5
 //! with one `t_b`), so they start and stop together. The problems are the two one-arm problems
@@ -21,17 +21,16 @@
 //! the weight of [`ArrivalSynchrony`], which asks both hands to be equally far along their way
 //! at every sample.
 
-use super::{
-    another_round, bounce_segment, carried_out, carried_spheres, object_out, other, slot, with_arm,
-    Hold, Planner, World,
-};
+use super::{another_round, bounce_segment, carried_out, other, with_arm, Planner, World};
 use crate::motion::kin::ArmKin;
 use crate::motion::trajectory::sample_postures;
 use crate::plan::{MovementOut, ObjectOut, ProblemOut, SecondArmOut, SegmentOut};
 use crate::planner::families::solid_row;
-use crate::planner::problems::{add_bounce_arm_with, add_final_arm, sample_margins, SampleMargins};
-use crate::scenario::semantics::{TargetClearance, HELD_TOGETHER, HELD_TOGETHER_AXIS};
-use crate::scenario::{Goal, Grip, MovementSpec, Roles};
+use crate::planner::problems::{
+    add_bounce_arm_with, add_final_arm, sample_margins, PoseTarget, SampleMargins,
+};
+use crate::scenario::semantics::TargetClearance;
+use crate::scenario::{MovementSpec, Roles};
 use crate::terms::costs::CostUse;
 use crate::terms::setting::{ArmSetting, OtherArm};
 use crate::PlanError;
@@ -111,17 +110,17 @@ impl Block for ArmsRows {
 /// hand's posture of the same sample: the sphere's centre is taken into the holder's frame 7,
 /// where the cylinder is fixed, and measured as the one-arm target rows measure it
 /// ([`crate::planner::families::TargetRows`]).
-struct HeldTargetRows {
-    receiver: Arc<ArmKin>,
-    holder: Arc<ArmKin>,
+pub(super) struct HeldTargetRows {
+    pub(super) receiver: Arc<ArmKin>,
+    pub(super) holder: Arc<ArmKin>,
     /// Whether the receiver's variables come first (the right arm's always do).
-    receiver_first: bool,
-    n_first: usize,
+    pub(super) receiver_first: bool,
+    pub(super) n_first: usize,
     /// The held cylinder in the holder's frame 7.
-    local: PreparedSolid,
+    pub(super) local: PreparedSolid,
     /// Clearance per sample and sphere (mm), [`crate::scenario::semantics::ContactSchedule`].
-    clearance: Vec<Vec<f64>>,
-    relaxed: bool,
+    pub(super) clearance: Vec<Vec<f64>>,
+    pub(super) relaxed: bool,
 }
 
 impl Block for HeldTargetRows {
@@ -192,18 +191,18 @@ impl Block for ArrivalSynchrony {
 /// `check` measures them. Rows: `|c_R - c_L|^2 - b^2 <= 0` and, per axis,
 /// `|a_R - a_L|^2 - b_a^2 <= 0`, each divided by its bound squared, with the bounds `b`,
 /// `b_a` kept inside those by the sample margin.
-struct HeldTogetherRows {
-    right: Arc<ArmKin>,
-    left: Arc<ArmKin>,
-    n_right: usize,
+pub(super) struct HeldTogetherRows {
+    pub(super) right: Arc<ArmKin>,
+    pub(super) left: Arc<ArmKin>,
+    pub(super) n_right: usize,
     /// The object's centre and its orientation's axes in each hand's frame 7 (right, left).
-    centre: [[f64; 3]; 2],
-    axes: [Vec<[f64; 3]>; 2],
+    pub(super) centre: [[f64; 3]; 2],
+    pub(super) axes: [Vec<[f64; 3]>; 2],
     /// The rows' bounds on the distance (mm) and the chord: [`HELD_TOGETHER`] and
     /// [`HELD_TOGETHER_AXIS`] less the sample margin's share, so that the motion between two
     /// samples keeps within them (`check` measures them at ten times the resolution).
-    bound: f64,
-    axis_bound: f64,
+    pub(super) bound: f64,
+    pub(super) axis_bound: f64,
 }
 
 impl Block for HeldTogetherRows {
@@ -228,10 +227,10 @@ impl Block for HeldTogetherRows {
 }
 
 /// One arm of a movement of both arms.
-struct Part {
-    arm: Arm,
-    setting: ArmSetting,
-    target: crate::planner::problems::PoseTarget,
+pub(super) struct Part {
+    pub(super) arm: Arm,
+    pub(super) setting: ArmSetting,
+    pub(super) target: PoseTarget,
 }
 
 /// What a movement of both arms adds to its joint bounce problem beyond each arm's part and
@@ -240,10 +239,31 @@ struct Part {
 type Extra<'e> = dyn Fn(&mut Model, &[(Vars, Arc<ArmKin>)], bool) -> Result<(), PlanError> + 'e;
 
 impl Planner<'_> {
+    /// The part of `arm` in a movement of both arms: its setting without the objects `skip`
+    /// and without the other arm (the rows between the two are the joint family `arms`), its
+    /// final posture's costs scaled by its role, and its pose target.
+    pub(super) fn part(
+        &self,
+        world: &World,
+        arm: Arm,
+        skip: &[usize],
+        roles: Roles,
+        target: PoseTarget,
+    ) -> Part {
+        let costs = scaled(&self.sc.costs_final, roles.factor(arm));
+        let mut setting = self.setting(world, arm, skip, &costs);
+        setting.other = OtherArm::default();
+        Part {
+            arm,
+            setting,
+            target,
+        }
+    }
+
     /// The joint final posture problem of `parts` (right, left), solved through its
     /// relaxation: both final postures (11 joints each; a receiving hand's joints from its
     /// target).
-    fn joint_final(
+    pub(super) fn joint_final(
         &mut self,
         name: &str,
         parts: &[Part],
@@ -286,7 +306,7 @@ impl Planner<'_> {
     /// the rows and terms of `extra`; solved through its relaxation. Returns each arm's bounce
     /// variables.
     #[allow(clippy::too_many_arguments)]
-    fn joint_bounce(
+    pub(super) fn joint_bounce(
         &mut self,
         name: &str,
         parts: &[Part],
@@ -386,7 +406,7 @@ impl Planner<'_> {
     /// The movement's record: both arms' segments and samples, the first arm's in the
     /// movement's own fields and the other's in `second` ([`SecondArmOut`]).
     #[allow(clippy::too_many_arguments)]
-    fn both_out(
+    pub(super) fn both_out(
         &self,
         index: usize,
         mv: &MovementSpec,
@@ -469,431 +489,12 @@ impl Planner<'_> {
         }
     }
 
-    /// A hand-over of both arms at once (issue 16).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn hand_over_both(
-        &mut self,
-        index: usize,
-        mv: &MovementSpec,
-        world: &mut World,
-        object: &str,
-        to: [f64; 3],
-        grip: Grip,
-        roles: Roles,
-    ) -> Result<MovementOut, PlanError> {
-        let sc = self.sc;
-        let (settings, robot) = (&sc.settings, &sc.robot);
-        let oi = world.find(object).ok_or_else(|| PlanError::UnknownObject {
-            movement: index,
-            object: object.to_string(),
-        })?;
-        let holders: Vec<Arm> = world.objects[oi].holds.iter().map(|h| h.arm).collect();
-        let giver = match holders.as_slice() {
-            [a] => *a,
-            [] => {
-                return Err(PlanError::HandOver {
-                    movement: index,
-                    message: format!("no hand holds `{object}`: a hand-over needs one"),
-                })
-            }
-            _ => {
-                return Err(PlanError::HandOver {
-                    movement: index,
-                    message: format!("both hands already hold `{object}`"),
-                })
-            }
-        };
-        let receiver = other(giver);
-        if let Some(&i) = world.held_by(receiver).first() {
-            return Err(PlanError::HandOver {
-                movement: index,
-                message: format!(
-                    "the {} hand, which is to receive `{object}`, holds `{}`",
-                    receiver.key(),
-                    world.objects[i].object.name
-                ),
-            });
-        }
-        let obj = world.objects[oi].object.clone();
-        let hold = world.held(oi, giver, index)?;
-        let theta_g0 = world.posture[slot(giver)];
-        let theta9 = robot
-            .hand
-            .grip_theta_from_diameter(grip.aperture(&obj).ok_or_else(|| {
-                PlanError::NotGraspable {
-                    object: obj.name.clone(),
-                }
-            })?)?;
-        let hand_g = [theta_g0[7], theta_g0[8], theta_g0[9], theta_g0[10]];
-        let factor = move |arm: Arm| roles.factor(arm);
-        let scene_now = scene_of(world);
-        // Each arm's setting without the other arm (its rows are the joint family `arms`).
-        let mut parts = Vec::new();
-        for arm in [Arm::Right, Arm::Left] {
-            let mut setting =
-                self.setting(world, arm, &[oi], &scaled(&sc.costs_final, factor(arm)));
-            setting.other = OtherArm::default();
-            let target = if arm == giver {
-                self.pose_target(&obj, to, hold.grip, hand_g)?
-            } else {
-                self.pose_target(&obj, to, grip, [0.0, theta9, theta9, theta9])?
-            };
-            parts.push(Part {
-                arm,
-                setting,
-                target,
-            });
-        }
-        let (thetaf, row_a) = self.joint_final(&format!("P{index}a"), &parts)?;
-        // The object in the giver's hand: in its frame 7 (for the rows), and where it is at the
-        // end (for the receiver's contact clearances).
-        let local_cylinder = hold.spheres.local_solid();
-        let gi = if giver == Arm::Right { 0 } else { 1 };
-        let ri = 1 - gi;
-        let end_frame = robot.arm(giver).forward(&thetaf[gi]).frames[7];
-        let world_cylinder = hold.spheres.solid(&end_frame);
-        let schedule = TargetClearance::grasp(obj.shape.clone(), settings).schedule;
-        let rmodel = robot.arm(receiver);
-        let contact: Vec<f64> = rmodel
-            .sphere_centres(&thetaf[ri])
-            .iter()
-            .zip(rmodel.sphere_radii())
-            .map(|(p, r)| world_cylinder.exact_clearance(*p, r))
-            .collect();
-        let n_t = settings.n_t;
-        let clearance: Vec<Vec<f64>> = crate::motion::trajectory::samples(n_t)
-            .iter()
-            .map(|&t| {
-                (0..N_SPHERES)
-                    .map(|k| schedule.clearance(t, k, contact[k]) + settings.sample_margin)
-                    .collect()
-            })
-            .collect();
-        let (ends, way) = self.ways(&parts, &thetaf);
-        let extra = |m: &mut Model, vars: &[(Vars, Arc<ArmKin>)], relaxed: bool| {
-            if n_t > 1 {
-                let sphere_names: Vec<&str> = crate::motion::kin::SPHERE_NAMES.to_vec();
-                m.constraints(
-                    "target_clearance",
-                    IndexSet::range("i", 1..n_t).times_named("k", &sphere_names),
-                    HeldTargetRows {
-                        receiver: vars[ri].1.clone(),
-                        holder: vars[gi].1.clone(),
-                        receiver_first: ri == 0,
-                        n_first: vars[0].1.n_vars(),
-                        local: local_cylinder.clone(),
-                        clearance: clearance.clone(),
-                        relaxed,
-                    },
-                )
-                .block_dims(1)
-                .reads(&[vars[0].0.all(), vars[1].0.all()])
-                .upper(0.0)
-                .add()?;
-            }
-            add_synchrony(m, vars, n_t, ends, way, roles.synchrony)
-        };
-        let free = [receiver == Arm::Right, receiver == Arm::Left];
-        let (xb, row_b) = self.joint_bounce(
-            &format!("P{index}b"),
-            &parts,
-            &thetaf,
-            free,
-            &factor,
-            [None, None],
-            &extra,
-        )?;
-        // The world after: both hands hold the object at the meeting point.
-        let frame7_r = robot.arm(receiver).forward(&thetaf[ri]).frames[7];
-        let spheres = carried_spheres(&obj, to, &frame7_r)?;
-        world.objects[oi].object.shape.centre = to;
-        world.objects[oi].holds.push(Hold {
-            arm: receiver,
-            grip,
-            spheres,
-        });
-        world.posture[slot(Arm::Right)] = thetaf[0];
-        world.posture[slot(Arm::Left)] = thetaf[1];
-        // The receiver's data in the movement's own fields (as a one-arm grasp of an object
-        // in the other hand), the giver's in `second`; the receiver carries nothing during it.
-        let mut out = self.both_out(
-            index,
-            mv,
-            "hand_over",
-            receiver,
-            &parts,
-            &thetaf,
-            &xb,
-            world,
-            scene_now,
-            &obj.name,
-            vec![(obj.name.clone(), "grasped".into())],
-            vec![row_a, row_b],
-        );
-        out.carried = None;
-        out.idle_carried = Some(carried_out(&obj.name, &hold));
-        Ok(out)
-    }
-
-    /// Both hands carry the object they both hold so that its centre ends at `to` (issue 16):
-    /// each hand keeps its grip, and the object's pose as each hand holds it agrees at every
-    /// sample ([`HeldTogetherRows`]).
-    pub(super) fn transport_both(
-        &mut self,
-        index: usize,
-        mv: &MovementSpec,
-        world: &mut World,
-        object: &str,
-        to: [f64; 3],
-        roles: Roles,
-    ) -> Result<MovementOut, PlanError> {
-        let sc = self.sc;
-        let oi = world.find(object).ok_or_else(|| PlanError::UnknownObject {
-            movement: index,
-            object: object.to_string(),
-        })?;
-        if world.objects[oi].holds.len() != 2 {
-            return Err(PlanError::HandOver {
-                movement: index,
-                message: format!(
-                    "a transport of both arms carries an object both hands hold; `{object}` is held by {}",
-                    match world.objects[oi].holds.as_slice() {
-                        [] => "no hand".to_string(),
-                        [h] => format!("the {} hand only", h.arm.key()),
-                        _ => "both".to_string(),
-                    }
-                ),
-            });
-        }
-        let obj = world.objects[oi].object.clone();
-        let factor = move |arm: Arm| roles.factor(arm);
-        let scene_now = scene_of(world);
-        let mut parts = Vec::new();
-        let mut holds = Vec::new();
-        for arm in [Arm::Right, Arm::Left] {
-            let hold = world.held(oi, arm, index)?;
-            let q0 = world.posture[slot(arm)];
-            let mut setting =
-                self.setting(world, arm, &[oi], &scaled(&sc.costs_final, factor(arm)));
-            setting.other = OtherArm::default();
-            // The object in the collision rows once: with the right hand.
-            if arm == Arm::Left {
-                setting.carried = None;
-            }
-            let target = self.pose_target(&obj, to, hold.grip, [q0[7], q0[8], q0[9], q0[10]])?;
-            parts.push(Part {
-                arm,
-                setting,
-                target,
-            });
-            holds.push(hold);
-        }
-        let (thetaf, row_a) = self.joint_final(&format!("P{index}a"), &parts)?;
-        let (ends, way) = self.ways(&parts, &thetaf);
-        let n_t = sc.settings.n_t;
-        // The rows keep the sample margin inside the give (at least half of it).
-        let share = (1.0 - sc.settings.sample_margin / HELD_TOGETHER).max(0.5);
-        // The axes that fix the object's orientation, in each hand's frame 7 (one for a
-        // cylinder, two for a box).
-        let axes: [Vec<[f64; 3]>; 2] = std::array::from_fn(|k| {
-            robot_model::convex::orientation_axes(&holds[k].spheres.local_solid())
-        });
-        let rows: Vec<&str> = ["centre", "axis", "x_axis"][..1 + axes[0].len()].to_vec();
-        let extra = |m: &mut Model, vars: &[(Vars, Arc<ArmKin>)], _relaxed: bool| {
-            if n_t > 1 {
-                m.constraints(
-                    "held_together",
-                    IndexSet::range("i", 1..n_t).times_named("h", &rows),
-                    HeldTogetherRows {
-                        right: vars[0].1.clone(),
-                        left: vars[1].1.clone(),
-                        n_right: vars[0].1.n_vars(),
-                        centre: [holds[0].spheres.centre, holds[1].spheres.centre],
-                        axes: axes.clone(),
-                        bound: HELD_TOGETHER * share,
-                        axis_bound: HELD_TOGETHER_AXIS * share,
-                    },
-                )
-                .block_dims(1)
-                .reads(&[vars[0].0.all(), vars[1].0.all()])
-                .upper(0.0)
-                .add()?;
-            }
-            add_synchrony(m, vars, n_t, ends, way, roles.synchrony)
-        };
-        let (xb, row_b) = self.joint_bounce(
-            &format!("P{index}b"),
-            &parts,
-            &thetaf,
-            [false, false],
-            &factor,
-            [None, None],
-            &extra,
-        )?;
-        world.objects[oi].object.shape.centre = to;
-        world.posture[slot(Arm::Right)] = thetaf[0];
-        world.posture[slot(Arm::Left)] = thetaf[1];
-        Ok(self.both_out(
-            index,
-            mv,
-            "transport",
-            Arm::Right,
-            &parts,
-            &thetaf,
-            &xb,
-            world,
-            scene_now,
-            &obj.name,
-            vec![(obj.name.clone(), "carried".into())],
-            vec![row_a, row_b],
-        ))
-    }
-
-    /// Both hands reach and grasp at once, each its own goal (issue 16): two objects, or one
-    /// object with both hands. Each arm's part has its own pose target; each arm's obstacles
-    /// leave out only the object its own hand grasps (the other hand's goal stays an obstacle
-    /// of this arm), which its contact schedule measures instead, in the joint bounce problem
-    /// with both hands free (9 + 9 variables). Afterwards each hand holds its object.
-    pub(super) fn reach_both(
-        &mut self,
-        index: usize,
-        mv: &MovementSpec,
-        world: &mut World,
-        goals: [&Goal; 2],
-        roles: Roles,
-    ) -> Result<MovementOut, PlanError> {
-        let sc = self.sc;
-        let (settings, robot) = (&sc.settings, &sc.robot);
-        let arms = [Arm::Right, Arm::Left];
-        let mut ois = [0; 2];
-        for (k, (arm, goal)) in arms.into_iter().zip(goals).enumerate() {
-            let object = &goal.object;
-            let fail = |message: String| PlanError::ReachBoth {
-                movement: index,
-                name: mv.name.clone(),
-                hand: arm.key(),
-                object: object.clone(),
-                message,
-            };
-            let oi = world.find(object).ok_or_else(|| PlanError::UnknownObject {
-                movement: index,
-                object: object.clone(),
-            })?;
-            let holds = &world.objects[oi].holds;
-            if holds.iter().any(|h| h.arm == arm) {
-                return Err(fail(format!("the {} hand holds it already", arm.key())));
-            }
-            if holds.iter().any(|h| h.arm == other(arm)) {
-                return Err(fail(format!(
-                    "the {} hand holds it (a hand-over is `kind = \"hand_over\"`)",
-                    other(arm).key()
-                )));
-            }
-            ois[k] = oi;
-        }
-        // Then the hands: each reaches empty.
-        for (arm, goal) in arms.into_iter().zip(goals) {
-            if let Some(&i) = world.held_by(arm).first() {
-                return Err(PlanError::ReachBoth {
-                    movement: index,
-                    name: mv.name.clone(),
-                    hand: arm.key(),
-                    object: goal.object.clone(),
-                    message: format!(
-                        "the {} hand holds `{}`: a hand that reaches is empty",
-                        arm.key(),
-                        world.objects[i].object.name
-                    ),
-                });
-            }
-        }
-        let objs = ois.map(|i| world.objects[i].object.clone());
-        let factor = move |arm: Arm| roles.factor(arm);
-        let scene_now = scene_of(world);
-        // Each arm's setting without the other arm (its rows are the joint family `arms`) and
-        // without its own goal, which the arm's target rows measure.
-        let mut parts = Vec::new();
-        for (k, arm) in arms.into_iter().enumerate() {
-            let mut setting =
-                self.setting(world, arm, &[ois[k]], &scaled(&sc.costs_final, factor(arm)));
-            setting.other = OtherArm::default();
-            let (obj, grip) = (&objs[k], goals[k].grip);
-            let theta9 = robot
-                .hand
-                .grip_theta_from_diameter(grip.aperture(obj).ok_or_else(|| {
-                    PlanError::NotGraspable {
-                        object: obj.name.clone(),
-                    }
-                })?)?;
-            let target =
-                self.pose_target(obj, obj.shape.centre, grip, [0.0, theta9, theta9, theta9])?;
-            parts.push(Part {
-                arm,
-                setting,
-                target,
-            });
-        }
-        let (thetaf, row_a) = self.joint_final(&format!("P{index}a"), &parts)?;
-        let (ends, way) = self.ways(&parts, &thetaf);
-        let n_t = settings.n_t;
-        let targets = objs
-            .clone()
-            .map(|o| TargetClearance::grasp(o.shape.clone(), settings));
-        let extra = |m: &mut Model, vars: &[(Vars, Arc<ArmKin>)], _relaxed: bool| {
-            add_synchrony(m, vars, n_t, ends, way, roles.synchrony)
-        };
-        let (xb, row_b) = self.joint_bounce(
-            &format!("P{index}b"),
-            &parts,
-            &thetaf,
-            [true, true],
-            &factor,
-            [Some(&targets[0]), Some(&targets[1])],
-            &extra,
-        )?;
-        // The world after: each hand holds its object where it stands.
-        for (k, arm) in arms.into_iter().enumerate() {
-            let obj = &objs[k];
-            let frame7 = robot.arm(arm).forward(&thetaf[k]).frames[7];
-            let spheres = carried_spheres(obj, obj.shape.centre, &frame7)?;
-            world.objects[ois[k]].holds.push(Hold {
-                arm,
-                grip: goals[k].grip,
-                spheres,
-            });
-        }
-        world.posture[slot(Arm::Right)] = thetaf[0];
-        world.posture[slot(Arm::Left)] = thetaf[1];
-        let mut exempt = vec![(objs[0].name.clone(), "grasped".to_string())];
-        if objs[1].name != objs[0].name {
-            exempt.push((objs[1].name.clone(), "grasped".into()));
-        }
-        // The right hand's data in the movement's own fields, the left's in `second`, with
-        // the object it grasps; neither hand carries anything during the reach.
-        let mut out = self.both_out(
-            index,
-            mv,
-            "reach_to_grasp",
-            Arm::Right,
-            &parts,
-            &thetaf,
-            &xb,
-            world,
-            scene_now,
-            &objs[0].name,
-            exempt,
-            vec![row_a, row_b],
-        );
-        out.carried = None;
-        out.idle_carried = None;
-        if let Some(second) = out.second.as_mut() {
-            second.object = Some(objs[1].name.clone());
-        }
-        Ok(out)
-    }
-
     /// Each hand's palm point at its end and the length of its straight way (right, left).
-    fn ways(&self, parts: &[Part], thetaf: &[[f64; N_JOINTS]; 2]) -> ([[f64; 3]; 2], [f64; 2]) {
+    pub(super) fn ways(
+        &self,
+        parts: &[Part],
+        thetaf: &[[f64; N_JOINTS]; 2],
+    ) -> ([[f64; 3]; 2], [f64; 2]) {
         let robot = &self.sc.robot;
         let palm = |k: usize, q: &[f64; N_JOINTS]| robot.arm(parts[k].arm).forward(q).palm();
         let ends = [palm(0, &thetaf[0]), palm(1, &thetaf[1])];
@@ -908,18 +509,8 @@ impl Planner<'_> {
     }
 }
 
-/// The objects nobody holds, as the plan file records them.
-fn scene_of(world: &World) -> Vec<ObjectOut> {
-    world
-        .objects
-        .iter()
-        .filter(|o| o.holds.is_empty())
-        .map(|o| object_out(&o.object))
-        .collect()
-}
-
 /// The term `arrival_synchrony` with weight `weight`, if positive.
-fn add_synchrony(
+pub(super) fn add_synchrony(
     m: &mut Model,
     vars: &[(Vars, Arc<ArmKin>)],
     n_t: usize,

@@ -2,7 +2,6 @@
 //! movement ended, the idle arm at rest in the other-arm rows, and held objects moving with
 //! their hands, so that the scene changes along the sequence.
 
-use crate::motion::trajectory::sample_postures;
 use crate::plan::{
     CarriedOut, EvaluationsOut, FamilyOut, HeldBoxOut, HeldCylinderOut, IncompleteOut, MovementOut,
     ObjectOut, Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut,
@@ -13,7 +12,7 @@ use crate::planner::problems::{
     SampleMargins, MARGIN_PROGRESS, MARGIN_ROUNDS, SCREEN_DISTANCE,
 };
 use crate::scenario::semantics::{rests_on, TargetClearance, BOX_SPHERES};
-use crate::scenario::{Grip, MovementKind, MovementSpec, Scenario, SceneObject};
+use crate::scenario::{Grip, MovementSpec, Scenario, SceneObject};
 use crate::terms::setting::{ArmSetting, Obstacle, OtherArm};
 use crate::PlanError;
 use backends::{Solver, Start};
@@ -22,6 +21,7 @@ use robot_model::{Arm, CarriedObject, Frame, HeldShape, N_JOINTS};
 
 mod both;
 pub mod families;
+mod kinds;
 pub mod problems;
 pub mod toy_vehicle;
 
@@ -156,6 +156,13 @@ struct Planner<'a> {
 impl World {
     fn find(&self, name: &str) -> Option<usize> {
         self.objects.iter().position(|o| o.object.name == name)
+    }
+    /// The object named `name`, or the error of movement `movement` naming one the scene lacks.
+    fn object(&self, name: &str, movement: usize) -> Result<usize, PlanError> {
+        self.find(name).ok_or_else(|| PlanError::UnknownObject {
+            movement,
+            object: name.to_string(),
+        })
     }
     fn held_by(&self, arm: Arm) -> Vec<usize> {
         (0..self.objects.len())
@@ -1201,312 +1208,36 @@ impl Planner<'_> {
         Ok(())
     }
 
+    /// Plans movement `index` with the registered kind that plans it ([`kinds`]).
     fn movement(
         &mut self,
         index: usize,
         mv: &MovementSpec,
         world: &mut World,
     ) -> Result<MovementOut, PlanError> {
-        let sc = self.sc;
-        let settings = &sc.settings;
-        let arm = match (mv.arm, &mv.kind) {
-            (Some(arm), _) => arm,
-            (None, MovementKind::HandOver { object, to, grip }) => {
-                return self.hand_over_both(index, mv, world, object, *to, *grip, mv.roles)
-            }
-            (None, MovementKind::Transport { object, to }) => {
-                return self.transport_both(index, mv, world, object, *to, mv.roles)
-            }
-            (None, MovementKind::ReachBoth { right, left }) => {
-                return self.reach_both(index, mv, world, [right, left], mv.roles)
-            }
-            (None, _) => return Err(PlanError::HandOver {
-                movement: index,
-                message:
-                    "a movement of both arms is a `reach_to_grasp`, a `hand_over` or a `transport`"
-                        .into(),
-            }),
-        };
-        let robot = &sc.robot;
-        let theta0 = world.posture[slot(arm)];
-        let mut problems = Vec::new();
-        let mut segments = Vec::new();
-        let mut exempt: Vec<(String, String)> = Vec::new();
-        let td = settings.timing.td;
-        let tb = settings.timing.tb;
-        let missing = |name: &str| PlanError::UnknownObject {
-            movement: index,
-            object: name.to_string(),
-        };
-        // Scene and holdings as they are during the movement (for the plan file).
-        let scene_now: Vec<ObjectOut> = world
-            .objects
-            .iter()
-            .filter(|o| o.holds.is_empty())
-            .map(|o| object_out(&o.object))
-            .collect();
-        let mut carried_now = world.held_by(arm).into_iter().find_map(|i| {
-            world
-                .hold(i, arm)
-                .map(|h| carried_out(&world.objects[i].object.name, h))
-        });
-        let mut idle_carried_now = world.held_by(other(arm)).into_iter().find_map(|i| {
-            world
-                .hold(i, other(arm))
-                .map(|h| carried_out(&world.objects[i].object.name, h))
-        });
-        // An object the idle hand has just placed touches its fingers.
-        for o in &world.objects {
-            if o.placed_by == Some(other(arm)) {
-                exempt.push((o.object.name.clone(), "placed".into()));
-            }
+        match kinds::kind_of(mv) {
+            Some(kind) => (kind.plan)(self, index, mv, world),
+            None => Err(kinds::unplanned(index, mv)),
         }
-        for o in &mut world.objects {
-            if o.placed_by == Some(arm) {
-                o.placed_by = None;
-            }
-        }
-        let object_name;
-        match &mv.kind {
-            MovementKind::ReachToGrasp { object, grip } => {
-                object_name = Some(object.clone());
-                let oi = world.find(object).ok_or_else(|| missing(object))?;
-                let obj = world.objects[oi].object.clone();
-                let theta9 =
-                    robot
-                        .hand
-                        .grip_theta_from_diameter(grip.aperture(&obj).ok_or_else(|| {
-                            PlanError::NotGraspable {
-                                object: obj.name.clone(),
-                            }
-                        })?)?;
-                let target =
-                    self.pose_target(&obj, obj.shape.centre, *grip, [0.0, theta9, theta9, theta9])?;
-                let setting = self.setting(world, arm, &[oi], &sc.costs_final);
-                let name_a = format!("P{index}a");
-                let (xa, row) = self.solve_final(&name_a, &setting, &target)?;
-                problems.push(row);
-                let mut thetaf = with_arm(&xa, &theta0);
-                thetaf[7..].copy_from_slice(&target.hand);
-                let setting_b = ArmSetting {
-                    costs: sc.costs_bounce.clone(),
-                    ..setting
-                };
-                let tc = TargetClearance::grasp(obj.shape.clone(), settings);
-                let name_b = format!("P{index}b");
-                let (xb, row) = self.solve_bounce(&name_b, &setting_b, &thetaf, true, Some(&tc))?;
-                problems.push(row);
-                segments.push(bounce_segment(&theta0, &thetaf, &xb, td, tb, Some(&target)));
-                exempt.push((obj.name.clone(), "grasped".into()));
-                let frame7 = robot.arm(arm).forward(&thetaf).frames[7];
-                let spheres = carried_spheres(&obj, obj.shape.centre, &frame7)?;
-                world.objects[oi].holds.push(Hold {
-                    arm,
-                    grip: *grip,
-                    spheres,
-                });
-                world.posture[slot(arm)] = thetaf;
-            }
-            MovementKind::Transport { object, to } => {
-                object_name = Some(object.clone());
-                let oi = world.find(object).ok_or_else(|| missing(object))?;
-                let hold = world.held(oi, arm, index)?;
-                let obj = world.objects[oi].object.clone();
-                let hand = [theta0[7], theta0[8], theta0[9], theta0[10]];
-                let target = self.pose_target(&obj, *to, hold.grip, hand)?;
-                let setting = self.setting(world, arm, &[oi], &sc.costs_final);
-                let name_a = format!("P{index}a");
-                let (xa, row) = self.solve_final(&name_a, &setting, &target)?;
-                problems.push(row);
-                let thetaf = with_arm(&xa, &theta0);
-                let setting_b = ArmSetting {
-                    costs: sc.costs_bounce.clone(),
-                    ..setting
-                };
-                let name_b = format!("P{index}b");
-                let (xb, row) = self.solve_bounce(&name_b, &setting_b, &thetaf, false, None)?;
-                problems.push(row);
-                segments.push(bounce_segment(&theta0, &thetaf, &xb, td, tb, Some(&target)));
-                exempt.push((obj.name.clone(), "carried".into()));
-                world.objects[oi].object.shape.centre = *to;
-                world.posture[slot(arm)] = thetaf;
-            }
-            MovementKind::TransportPlace {
-                object,
-                to,
-                approach,
-                support,
-            } => {
-                object_name = Some(object.clone());
-                let oi = world.find(object).ok_or_else(|| missing(object))?;
-                let hold = world.held(oi, arm, index)?;
-                let obj = world.objects[oi].object.clone();
-                let hand = [theta0[7], theta0[8], theta0[9], theta0[10]];
-                let axis = obj.axis();
-                let behind: [f64; 3] = std::array::from_fn(|k| to[k] + approach * axis[k]);
-                let target1 = self.pose_target(&obj, behind, hold.grip, hand)?;
-                let target2 = self.pose_target(&obj, *to, hold.grip, hand)?;
-                let setting = self.setting(world, arm, &[oi], &sc.costs_final);
-                // Pa_1: behind the insertion point.
-                let n1 = format!("P{index}a_1");
-                let (x1, row) = self.solve_final(&n1, &setting, &target1)?;
-                problems.push(row);
-                let theta1 = with_arm(&x1, &theta0);
-                // Pa_2: at the insertion point, from Pa_1; the carried spheres exempt against the
-                // support.
-                let mut setting2 = ArmSetting {
-                    theta0: theta1,
-                    ..setting.clone()
-                };
-                if let Some(s) = support {
-                    for o in setting2.obstacles.iter_mut().filter(|o| &o.name == s) {
-                        o.exempt_carried = true;
-                    }
-                    exempt.push((s.clone(), "support".into()));
-                }
-                let n2 = format!("P{index}a_2");
-                let (x2, row) = self.solve_final(&n2, &setting2, &target2)?;
-                problems.push(row);
-                let theta2 = with_arm(&x2, &theta0);
-                // Pb of the first sub-movement.
-                let setting_b = ArmSetting {
-                    costs: sc.costs_bounce.clone(),
-                    ..setting
-                };
-                let nb = format!("P{index}b");
-                let (xb, row) = self.solve_bounce(&nb, &setting_b, &theta1, false, None)?;
-                problems.push(row);
-                segments.push(bounce_segment(
-                    &theta0,
-                    &theta1,
-                    &xb,
-                    td,
-                    tb,
-                    Some(&target1),
-                ));
-                segments.push(SegmentOut {
-                    t_start: td,
-                    td,
-                    tb,
-                    theta0: theta1.to_vec(),
-                    thetaf: theta2.to_vec(),
-                    thetab: None,
-                    target: Some(target_out(&target2)),
-                });
-                exempt.push((obj.name.clone(), "carried".into()));
-                let placed = &mut world.objects[oi];
-                placed.object.shape.centre = *to;
-                placed.holds.clear();
-                placed.placed_by = Some(arm);
-                world.posture[slot(arm)] = theta2;
-            }
-            MovementKind::HandOver { .. } => {
-                return Err(PlanError::HandOver {
-                    movement: index,
-                    message: "a `hand_over` moves both arms (`arm = \"both\"`)".into(),
-                })
-            }
-            MovementKind::ReachBoth { .. } => return Err(PlanError::HandOver {
-                movement: index,
-                message:
-                    "a goal per hand (`right`, `left`) is a reach of both arms (`arm = \"both\"`)"
-                        .into(),
-            }),
-            MovementKind::ReturnHome => {
-                // Release what this hand holds together with the other hand.
-                let mut released = Vec::new();
-                for i in world.held_by(arm) {
-                    if world.objects[i].holds.len() < 2 {
-                        return Err(PlanError::WouldDrop {
-                            movement: index,
-                            object: world.objects[i].object.name.clone(),
-                            arm: arm.key(),
-                        });
-                    }
-                    world.objects[i].holds.retain(|h| h.arm != arm);
-                    released.push(i);
-                }
-                object_name = released
-                    .first()
-                    .map(|&i| world.objects[i].object.name.clone());
-                let setting = self.setting(world, arm, &released, &sc.costs_bounce);
-                let thetaf = robot.arm(arm).home();
-                // The released object, where it is now (in the other hand).
-                let tc = released.first().map(|&i| {
-                    let o = &world.objects[i];
-                    TargetClearance::release(o.object.shape.clone(), settings)
-                });
-                for &i in &released {
-                    exempt.push((world.objects[i].object.name.clone(), "released".into()));
-                }
-                // During the movement the hand holds nothing; the other hand holds what it let go.
-                carried_now = None;
-                idle_carried_now = released.first().and_then(|&i| {
-                    world
-                        .hold(i, other(arm))
-                        .map(|h| carried_out(&world.objects[i].object.name, h))
-                });
-                let nb = format!("P{index}b");
-                let (xb, row) = self.solve_bounce(&nb, &setting, &thetaf, true, tc.as_ref())?;
-                problems.push(row);
-                segments.push(bounce_segment(&theta0, &thetaf, &xb, td, tb, None));
-                world.posture[slot(arm)] = thetaf;
-            }
-        }
-        // Samples at the planning resolution.
-        let idle_posture = world.posture[slot(other(arm))];
-        let (mut times, mut moving) = (Vec::new(), Vec::new());
-        for (si, seg) in segments.iter().enumerate() {
-            let taus: Vec<f64> = (0..=settings.n_t)
-                .skip(if si == 0 { 0 } else { 1 })
-                .map(|i| i as f64 / settings.n_t as f64)
-                .collect();
-            let q0: [f64; N_JOINTS] = std::array::from_fn(|j| seg.theta0[j]);
-            let qf: [f64; N_JOINTS] = std::array::from_fn(|j| seg.thetaf[j]);
-            let qb: [f64; N_JOINTS] = seg
-                .thetab
-                .as_ref()
-                .map_or(q0, |b| std::array::from_fn(|j| b[j]));
-            times.extend(taus.iter().map(|t| seg.t_start + t * seg.td));
-            moving.extend(sample_postures(&q0, &qf, &qb, seg.tb, &taus));
-        }
-        let model = robot.arm(arm);
-        let hand_path = moving
-            .iter()
-            .map(|q| model.forward(q).frames[7].p)
-            .collect();
-        let idle: Vec<Vec<f64>> = vec![idle_posture.to_vec(); times.len()];
-        let moving: Vec<Vec<f64>> = moving.iter().map(|q| q.to_vec()).collect();
-        let (right, left) = match arm {
-            Arm::Right => (moving, idle),
-            Arm::Left => (idle, moving),
-        };
-        Ok(MovementOut {
-            index,
-            name: mv.name.clone(),
-            kind: match mv.kind {
-                MovementKind::ReachToGrasp { .. } => "reach_to_grasp",
-                MovementKind::Transport { .. } => "transport",
-                MovementKind::TransportPlace { .. } => "transport_place",
-                MovementKind::ReturnHome => "return_home",
-                MovementKind::HandOver { .. } => "hand_over",
-                MovementKind::ReachBoth { .. } => "reach_to_grasp",
-            }
-            .to_string(),
-            arm: arm.key().to_string(),
-            object: object_name,
-            exempt,
-            scene: scene_now,
-            carried: carried_now,
-            idle_carried: idle_carried_now,
-            idle_posture: idle_posture.to_vec(),
-            segments,
-            problems,
-            times,
-            right,
-            left,
-            hand_path,
-            second: None,
-        })
     }
+
+    /// The hand joints closed on `obj` with `grip`: no spread, each flexion at the grip's
+    /// aperture ([`robot_model::Hand::grip_theta_from_diameter`]).
+    fn grasp_hand(&self, obj: &SceneObject, grip: Grip) -> Result<[f64; 4], PlanError> {
+        let aperture = grip.aperture(obj).ok_or_else(|| PlanError::NotGraspable {
+            object: obj.name.clone(),
+        })?;
+        let theta9 = self.sc.robot.hand.grip_theta_from_diameter(aperture)?;
+        Ok([0.0, theta9, theta9, theta9])
+    }
+}
+
+/// The objects nobody holds, as the plan file records them.
+fn scene_of(world: &World) -> Vec<ObjectOut> {
+    world
+        .objects
+        .iter()
+        .filter(|o| o.holds.is_empty())
+        .map(|o| object_out(&o.object))
+        .collect()
 }
