@@ -1,5 +1,5 @@
 //! Between samples (issue 11, section 3): the margins that make the bounce rows, which hold at
-//! the samples only, keep their clearance at every instant ([`tasks::planner::problems::sample_margins`],
+//! the samples only, keep their clearance at every instant ([`tasks::planner::margins::sample_margins`],
 //! `docs/geometry.md`, "Between samples").
 #![allow(clippy::unwrap_used)]
 
@@ -8,7 +8,7 @@ mod common;
 use robot_model::{Arm, Robot, Solid, N_JOINTS};
 use tasks::motion::kin::{ArmKin, Layout};
 use tasks::motion::trajectory::sample_postures;
-use tasks::planner::problems::{between_bound, between_margin, sphere_motion, MARGIN_SUBSTEPS};
+use tasks::planner::margins::{between_bound, between_margin, sphere_motion, MARGIN_SUBSTEPS};
 use tasks::planner::{plan, Quiet};
 use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;

@@ -628,7 +628,7 @@ fn bad_reaches_of_both_hands_name_the_field() {
 /// rows that ask for more than it guarantees get a margin that covers the dip.
 #[test]
 fn the_margins_between_two_moving_arms_bound_their_gap() {
-    use tasks::planner::problems::{arms_margins, MovingArm};
+    use tasks::planner::margins::{arms_margins, MovingArm};
     use tasks::scenario::settings::PlannerSettings;
     use tasks::terms::setting::{ArmSetting, OtherArm};
     let p = the_plan();

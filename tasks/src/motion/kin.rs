@@ -99,6 +99,21 @@ impl ArmKin {
         }
     }
 
+    /// The held object whose lowest point the table rows measure (issue 11: a held cylinder
+    /// or box, [`CarriedObject::has_lowest`]), if the hand holds one. Its first covering sphere
+    /// (sphere `N_SPHERES` of [`ArmKin::spheres`]) carries that row; the others' are constant.
+    pub fn lowest_held(&self) -> Option<&CarriedObject> {
+        self.carried.as_ref().filter(|o| o.has_lowest())
+    }
+
+    /// The lowest point (mm, its height) of the held object `o` ([`ArmKin::lowest_held`]) from
+    /// the sphere centres `p` of a posture ([`ArmKin::spheres`]), smoothed by `smoothing`
+    /// ([`CarriedObject::lowest`]; 0: exact).
+    pub fn held_lowest<S: Scalar>(o: &CarriedObject, p: &[Vec3<S>], smoothing: f64) -> S {
+        let n = robot_model::N_SPHERES;
+        o.lowest(&p[n..n + o.count], smoothing)
+    }
+
     /// Radii in the order of [`ArmKin::spheres`].
     pub fn radii(&self) -> Vec<f64> {
         let mut r = self.model.sphere_radii().to_vec();

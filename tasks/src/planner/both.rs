@@ -26,9 +26,8 @@ use crate::motion::kin::ArmKin;
 use crate::motion::trajectory::sample_postures;
 use crate::plan::{MovementOut, ObjectOut, ProblemOut, SecondArmOut, SegmentOut};
 use crate::planner::families::solid_row;
-use crate::planner::problems::{
-    add_bounce_arm_with, add_final_arm, sample_margins, PoseTarget, SampleMargins,
-};
+use crate::planner::margins::{sample_margins, SampleMargins};
+use crate::planner::problems::{add_bounce_arm_with, add_final_arm, PoseTarget};
 use crate::scenario::semantics::TargetClearance;
 use crate::scenario::{MovementSpec, Roles};
 use crate::terms::costs::CostUse;
@@ -61,7 +60,7 @@ struct ArmsRows {
     /// by the target rows of the hand that grasps it, or by each arm's own rows).
     spheres: usize,
     margin: f64,
-    /// The between-samples margins (mm), `[i][a * spheres + b]` ([`crate::planner::problems::arms_margins`]);
+    /// The between-samples margins (mm), `[i][a * spheres + b]` ([`crate::planner::margins::arms_margins`]);
     /// empty: none.
     between: Vec<Vec<f64>>,
 }
@@ -87,7 +86,7 @@ impl ArmsRows {
                 pr[a][1] - pl[b][1],
                 pr[a][2] - pl[b][2],
             ];
-            let between = crate::planner::problems::margin_at(&self.between, i, r);
+            let between = crate::planner::margins::margin_at(&self.between, i, r);
             out[r] = -(dot(d, d)).sqrt() + (rr[a] + rl[b] + self.margin + between);
         }
     }
@@ -331,7 +330,7 @@ impl Planner<'_> {
         // the object in the other hand (`target_clearance` of a hand-over, `held_together`)
         // have none; `check` judges them.
         let settings_b: [ArmSetting; 2] = std::array::from_fn(|k| setting(k, false));
-        let margins_at = |x: Option<&[f64]>| -> [crate::planner::problems::BetweenSamples; 3] {
+        let margins_at = |x: Option<&[f64]>| -> [crate::planner::margins::BetweenSamples; 3] {
             let xk = |k: usize| x.map(|x| if k == 0 { &x[..n_first] } else { &x[n_first..] });
             let arm = |k: usize| {
                 sample_margins(
@@ -344,7 +343,7 @@ impl Planner<'_> {
                     xk(k),
                 )
             };
-            let moving = |k: usize| crate::planner::problems::MovingArm {
+            let moving = |k: usize| crate::planner::margins::MovingArm {
                 setting: &settings_b[k],
                 thetaf: &thetaf[k],
                 free_hand: free[k],
@@ -353,7 +352,7 @@ impl Planner<'_> {
             [
                 arm(0),
                 arm(1),
-                crate::planner::problems::arms_margins([moving(0), moving(1)], settings),
+                crate::planner::margins::arms_margins([moving(0), moving(1)], settings),
             ]
         };
         let build = |relaxed: bool, margins: &[SampleMargins; 3]| -> Result<Problem, PlanError> {

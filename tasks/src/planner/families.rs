@@ -7,7 +7,7 @@
 //! computed once for all four. Rows are `h <= 0` as in the paper.
 
 use crate::motion::kin::ArmKin;
-use crate::planner::problems::margin_at;
+use crate::planner::margins::margin_at;
 use crate::scenario::settings::PoseMode;
 use autodiff::Scalar;
 use nlp_core::Block;
@@ -30,7 +30,7 @@ pub struct TorsoRows {
     /// Extra clearance (mm) added to every sphere's radius.
     pub margin: f64,
     /// The between-samples margin (mm) per sample and sphere, `[step][k]`
-    /// ([`crate::planner::problems::SampleMargins`]); empty: none.
+    /// ([`crate::planner::margins::SampleMargins`]); empty: none.
     pub between: Vec<Vec<f64>>,
     /// The paper's row (the semi-axes inflated by the radius, smooth, a relaxation: the
     /// inflated ellipse lies inside the offset one) instead of the exact distance.
@@ -133,19 +133,14 @@ impl SphereRows for TableRows {
     fn row<S: Scalar>(&self, p: &[Vec3<S>], step: usize, k: usize) -> S {
         let n = robot_model::N_SPHERES;
         let margin = self.margin + margin_at(&self.between, step, k);
-        if let Some(o) = self
-            .kin
-            .carried
-            .as_ref()
-            .filter(|o| k >= n && o.has_lowest())
-        {
+        if let Some(o) = self.kin.lowest_held().filter(|_| k >= n) {
             // A held object against the table (or the support it rests on): its lowest point
             // (issue 11), read from its spheres' centres; one row (the first sphere's), the
             // others constant.
             if k > n {
                 return S::cst(-1.0);
             }
-            return held_table_row(&p[n..n + o.count], o, margin, self.held_floor);
+            return held_table_row(p, o, margin, self.held_floor);
         }
         table_row(&p[k], self.kin.radii()[k] + margin, self.height)
     }
@@ -160,8 +155,8 @@ impl SphereRows for TableRows {
 /// this project.
 pub const HELD_TABLE_SMOOTHING: f64 = 1e-3;
 
-/// The table row of a held object (mm, `<= 0` clear) whose covering spheres' centres are `p`:
-/// its lowest point ([`robot_model::CarriedObject::lowest`], smoothed by
+/// The table row of the held object `o` (mm, `<= 0` clear) at the sphere centres `p` of a
+/// posture (the arm's, then `o`'s): its lowest point ([`ArmKin::held_lowest`], smoothed by
 /// [`HELD_TABLE_SMOOTHING`]) at least `margin` above `height`.
 pub fn held_table_row<S: Scalar>(
     p: &[Vec3<S>],
@@ -169,7 +164,7 @@ pub fn held_table_row<S: Scalar>(
     margin: f64,
     height: f64,
 ) -> S {
-    -o.lowest(p, HELD_TABLE_SMOOTHING) + (height + margin)
+    -ArmKin::held_lowest(o, p, HELD_TABLE_SMOOTHING) + (height + margin)
 }
 
 impl SphereRows for ObstacleRows {
@@ -495,9 +490,8 @@ impl autodiff::BlockFn for HeldLowestPoint<'_> {
             }
         });
         let p = self.kin.spheres(&q);
-        let n = robot_model::N_SPHERES;
-        out[0] = match self.kin.carried.as_ref().filter(|o| o.has_lowest()) {
-            Some(o) => -held_table_row(&p[n..n + o.count], o, 0.0, 0.0),
+        out[0] = match self.kin.lowest_held() {
+            Some(o) => ArmKin::held_lowest(o, &p, HELD_TABLE_SMOOTHING),
             None => S::cst(f64::INFINITY),
         };
     }

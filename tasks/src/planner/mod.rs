@@ -7,9 +7,11 @@ use crate::plan::{
     ObjectOut, Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut,
     WorkingSetOut, SCHEMA,
 };
+use crate::planner::margins::{
+    sample_margins, BetweenSamples, SampleMargins, MARGIN_PROGRESS, MARGIN_ROUNDS,
+};
 use crate::planner::problems::{
-    bounce_posture_with, final_posture, sample_margins, screen_pairs, BetweenSamples, PoseTarget,
-    SampleMargins, MARGIN_PROGRESS, MARGIN_ROUNDS, SCREEN_DISTANCE,
+    bounce_posture_with, final_posture, screen_pairs, PoseTarget, SCREEN_DISTANCE,
 };
 use crate::scenario::semantics::{rests_on, TargetClearance, BOX_SPHERES};
 use crate::scenario::{Grip, MovementSpec, Scenario, SceneObject};
@@ -22,6 +24,7 @@ use robot_model::{Arm, CarriedObject, Frame, HeldShape, N_JOINTS};
 mod both;
 pub mod families;
 mod kinds;
+pub mod margins;
 pub mod problems;
 pub mod toy_vehicle;
 
