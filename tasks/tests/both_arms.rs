@@ -5,19 +5,15 @@
 //! the roles of the hands change the answer; bad input names its field.
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
+mod common;
+use common::{joints as arr, plan_own, root};
+
 use std::sync::OnceLock;
 use tasks::motion::trajectory::sample_postures;
 use tasks::plan::Plan;
-use tasks::planner::{plan, Quiet};
-use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
 use tasks::study::regress::compare;
 use tasks::verify::check_plan;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 fn scenario_text() -> String {
     std::fs::read_to_string(root().join("scenarios/toy-vehicle-both.toml")).unwrap()
@@ -26,17 +22,12 @@ fn scenario_text() -> String {
 fn plan_text(text: &str) -> Result<Plan, String> {
     let sc = Scenario::from_str_at(text, "both.toml", Some(&root().join("scenarios")))
         .map_err(|e| e.to_string())?;
-    let s = build_solver(&sc.solver, None).unwrap();
-    plan(&sc, s.as_ref(), &mut Quiet).map_err(|e| e.to_string())
+    plan_own(&sc).map_err(|e| e.to_string())
 }
 
 fn the_plan() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
     PLAN.get_or_init(|| plan_text(&scenario_text()).unwrap())
-}
-
-fn arr(v: &[f64]) -> [f64; 11] {
-    std::array::from_fn(|j| v[j])
 }
 
 /// The postures of a segment at the normalised times `taus`.

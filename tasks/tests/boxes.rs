@@ -6,19 +6,16 @@
 //! (`scenarios/toy-vehicle-base.toml`).
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::{joints as arr, plan_own, root};
+
 use robot_model::{convex, Arm, PreparedSolid, SolidKind};
-use std::path::PathBuf;
 use std::sync::OnceLock;
 use tasks::motion::trajectory::sample_postures;
 use tasks::plan::Plan;
-use tasks::planner::{plan, Quiet};
-use tasks::scenario::solver::build_solver;
+use tasks::planner::Quiet;
 use tasks::scenario::{Scenario, ScenarioError};
 use tasks::verify::check_plan;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 /// The base on its stand, with two of the toy vehicle's parts near it; `movements` follow.
 fn scene(movements: &str) -> String {
@@ -82,18 +79,12 @@ to = [500.0, 25.0, -300.0]
 "#;
 
 fn plan_of(text: &str) -> Plan {
-    let sc = Scenario::from_str_at(text, "boxes.toml", None).unwrap();
-    let s = build_solver(&sc.solver, None).unwrap();
-    plan(&sc, s.as_ref(), &mut Quiet).unwrap()
+    plan_own(&Scenario::from_str_at(text, "boxes.toml", None).unwrap()).unwrap()
 }
 
 fn the_plan() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
     PLAN.get_or_init(|| plan_of(&scene(LIFT)))
-}
-
-fn arr(v: &[f64]) -> [f64; 11] {
-    std::array::from_fn(|j| v[j])
 }
 
 #[test]

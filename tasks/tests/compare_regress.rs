@@ -5,19 +5,14 @@
 //! quick.
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{both as text, root, run as bimanual};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use std::path::{Path, PathBuf};
 
 /// A fresh folder for one test.
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("bimanual-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("compare", name)
 }
 
 /// The toy-vehicle scenario with N_T = `n_t`, one start per bounce problem, its first
@@ -33,21 +28,6 @@ fn scenario(n_t: usize, movements: usize, edit: impl Fn(String) -> String) -> St
     let parts: Vec<&str> = text.split("[[movements]]").collect();
     assert!(parts.len() > movements);
     edit(parts[..=movements].join("[[movements]]"))
-}
-
-fn bimanual(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bimanual"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}\n--- stderr ---\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn s(p: &Path) -> &str {

@@ -3,27 +3,21 @@
 //! exit codes and its care for existing output.
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
+mod common;
+use common::{plan_own, root};
+
 use std::process::Command;
 use std::sync::OnceLock;
 use tasks::plan::Plan;
-use tasks::planner::{plan, Quiet};
-use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
 use tasks::study::regress::{compare, Golden, Verdict};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 /// The plan, made once for all tests of this binary (about a minute and a half at the test
 /// profile's opt-level).
 fn the_plan() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
     PLAN.get_or_init(|| {
-        let sc = Scenario::from_file(root().join("scenarios/toy-vehicle.toml")).unwrap();
-        let s = build_solver(&sc.solver, None).unwrap();
-        plan(&sc, s.as_ref(), &mut Quiet).unwrap()
+        plan_own(&Scenario::from_file(root().join("scenarios/toy-vehicle.toml")).unwrap()).unwrap()
     })
 }
 

@@ -13,6 +13,9 @@
 //! `VIEW_SCREENSHOTS=docs cargo test -p tasks --test view` renews `docs/view-*.png`).
 #![allow(clippy::unwrap_used)]
 
+mod common;
+use common::{plan_own, root};
+
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::Read;
@@ -22,16 +25,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 use tasks::plan::Plan;
-use tasks::planner::{plan, Quiet};
 use tasks::report::view::{
     render_html, view_data, Shapes, THREE_BUNDLE, THREE_LICENSE, THREE_VERSION,
 };
-use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 fn out_dir(sub: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
@@ -50,8 +47,7 @@ struct Planned {
 
 fn plan_scenario(name: &str, scenario: &Path) -> Planned {
     let sc = Scenario::from_file(scenario).unwrap();
-    let s = build_solver(&sc.solver, None).unwrap();
-    let p = plan(&sc, s.as_ref(), &mut Quiet).unwrap();
+    let p = plan_own(&sc).unwrap();
     let dir = out_dir(name);
     let plan_file = dir.join("plan.json");
     tasks::files::write_json_atomic(&plan_file, &p).unwrap();
@@ -262,10 +258,7 @@ fn object_names_cannot_break_out_of_the_page() {
 // The CLI.
 
 fn bimanual(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bimanual"))
-        .args(args)
-        .output()
-        .unwrap();
+    let out = common::run(args);
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

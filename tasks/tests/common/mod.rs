@@ -1,12 +1,29 @@
-//! Fixtures shared by the tests of plans (`check.rs`, `integrity.rs`, `humanlike.rs`): a
-//! synthetic one-movement plan, its samples as the planner writes them, scratch folders and the
-//! `bimanual` binary. Each test binary uses a part of it.
+//! Fixtures shared by the test binaries of `tasks`: the repository's root, planning a scenario
+//! with its own solver, a synthetic one-movement plan and its samples as the planner writes
+//! them, scratch folders and the `bimanual` binary. Each test binary uses a part of it.
 #![allow(dead_code, clippy::unwrap_used)]
 
 use robot_model::{Arm, Robot};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use tasks::plan::{MovementOut, Plan, ProblemOut, SegmentOut, SettingsOut, TargetOut, SCHEMA};
+use tasks::scenario::Scenario;
+
+/// The repository's root (`scenarios/` is there).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Plans `sc` with the solver its `[solver]` section names.
+pub fn plan_own(sc: &Scenario) -> Result<Plan, tasks::PlanError> {
+    let s = tasks::scenario::solver::build_solver(&sc.solver, None).unwrap();
+    tasks::planner::plan(sc, s.as_ref(), &mut tasks::planner::Quiet)
+}
+
+/// An 11-joint posture from a plan's vector.
+pub fn joints(v: &[f64]) -> [f64; 11] {
+    std::array::from_fn(|j| v[j])
+}
 
 /// A known good displacement of the left arm's joints 1 to 4 (rad).
 pub const GOOD: [f64; 4] = [-0.3, 0.0, 0.0, -0.3];
@@ -179,4 +196,9 @@ pub fn stderr(o: &Output) -> String {
 /// Its standard output as text.
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Its standard output and standard error, for a failed assertion's message.
+pub fn both(o: &Output) -> String {
+    format!("{}\n--- stderr ---\n{}", stdout(o), stderr(o))
 }
