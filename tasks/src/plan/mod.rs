@@ -255,6 +255,51 @@ pub struct ProblemOut {
     /// recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluations: Option<EvaluationsOut>,
+    /// The stages the problem was solved through, in the order they ran ([`StageOut`]); a
+    /// stage that did not run is absent (empty in plans written before they were recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stages: Vec<StageOut>,
+}
+
+/// One stage of a problem's solve ([`ProblemOut::stages`]).
+///
+/// A final posture problem (Pa) runs `turns` (only when the hand starts far from the target's
+/// orientation: the steps that turn it, each solved without the obstacles), `relaxation` (the
+/// search on the relaxed problem, the obstacles' inscribed ellipsoids), `exact` (the search on
+/// the problem itself from the relaxation's answer) and `fallback` (the search on the problem
+/// from its own start, when the relaxation or the exact phase did not succeed). A bounce problem
+/// (Pb) runs `screening` instead of those three with `screening = true` (every solve of the
+/// screened pairs), or `relaxation`, `exact` and `fallback` (each a multistart with
+/// `bounce_starts > 1`); then `margins`, the fixed point between samples (each solve again from the
+/// previous answer with raised margins, or a new search where that fails), after a first
+/// search that solved the problem. A problem without a relaxation runs `exact` only.
+///
+/// The problem's `time_s` is the sum of its stages' but for the solves it does not count:
+/// `turns`, a `relaxation` and an `exact` phase that a `fallback` replaced, and the solves of
+/// `margins` that failed.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StageOut {
+    /// The stage's name: `turns`, `relaxation`, `exact`, `fallback`, `screening` or `margins`.
+    pub stage: String,
+    /// The wall time of the stage's solves (s), measured as the problem's `time_s` measures it:
+    /// the solver's own clock of each solve (of a multistart, the whole search's wall time; of
+    /// working sets, all rounds'), the time of a solve that could not run from the outside; the
+    /// building of the problems between them is not included.
+    pub time_s: f64,
+    /// The solver calls the stage made: a multistart's starts, working sets' rounds, each
+    /// step of `turns`, each solve of `screening` and of `margins`.
+    pub solves: usize,
+    /// Iterations, where the solver counts them (of a multistart, the chosen start's), summed
+    /// over the stage's solves.
+    pub iterations: Option<usize>,
+    /// How the stage ended: `solved`, `failed` (not solved) or `error` (a solve could not
+    /// run); for `margins`, why the fixed point stopped: `settled` (every row keeps its
+    /// clearance between samples), `solve limit` (its solves spent), `no progress` (the least
+    /// slack gained too little), `not raised` (no margin grew), `unsolved` (a new search did
+    /// not solve the problem) or `re-solve failed` (a joint problem's answer kept, the solve
+    /// from it with raised margins not solved).
+    pub outcome: String,
 }
 
 /// Calls and time of one kind of model evaluation.

@@ -861,6 +861,7 @@ fn problem_row(
         working_set,
         search,
         evaluations: Some((&r.evals).into()),
+        stages: Vec::new(),
     }
 }
 

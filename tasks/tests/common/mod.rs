@@ -42,6 +42,7 @@ pub fn solved(name: &str, kind: &str) -> ProblemOut {
         working_set: None,
         search: None,
         evaluations: None,
+        stages: vec![],
     }
 }
 
