@@ -34,11 +34,26 @@ fn p1a_with_equalities_matches_the_independent_implementation() {
         .compile()
         .unwrap();
     let ipopt = solver_by_name("ipopt").unwrap();
-    let r = tasks::planner::solve_through_relaxation(&p, Some(&relaxed), |q, start| {
-        ipopt.solve(q, start, &mut NoObserver)
-    })
-    .unwrap();
+    let mut stages = Vec::new();
+    let r =
+        tasks::planner::solve_through_relaxation(&p, Some(&relaxed), &mut stages, |q, start| {
+            ipopt.solve(q, start, &mut NoObserver).map(|r| (r, 1))
+        })
+        .unwrap();
     assert_eq!(r.status, Status::Optimal, "{}", r.native_status);
+    // Its phases are the stages `relaxation` and `exact` (issue 23), whose times are the
+    // result's.
+    let names: Vec<&str> = stages.iter().map(|s| s.stage.as_str()).collect();
+    assert_eq!(names, ["relaxation", "exact"]);
+    assert!(stages
+        .iter()
+        .all(|s| s.outcome == "solved" && s.solves == 1));
+    let sum: f64 = stages.iter().map(|s| s.time_s).sum();
+    assert!(
+        (sum - r.time_total.as_secs_f64()).abs() < 1e-9,
+        "{sum} {:?}",
+        r.time_total
+    );
     assert!(r.max_violation() < 1e-6);
     // aros-facts.md: "true equalities converge to ... P1a 1.6646 (rad^2) in that layout"
     // (CasADi 3.8 + Ipopt 3.14, same scene). Four digits published.

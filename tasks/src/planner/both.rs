@@ -23,7 +23,7 @@
 
 use super::{
     another_round, bounce_segment, carried_out, carried_spheres, object_out, other, slot, with_arm,
-    Hold, Planner, World,
+    Hold, Planner, StageEffort, World,
 };
 use crate::motion::kin::ArmKin;
 use crate::motion::trajectory::sample_postures;
@@ -270,7 +270,7 @@ impl Planner<'_> {
             Ok(m.compile()?)
         };
         let (p, q) = (build(false)?, build(true)?);
-        let (x, row) = self.solve(name, "final", &p, Some(&q))?;
+        let (x, row) = self.solve(name, "final", &p, Some(&q), Vec::new())?;
         let thetaf = std::array::from_fn(|k| {
             let part = &parts[k];
             let mut q = with_arm(&x[k * 7..(k + 1) * 7], &part.setting.theta0);
@@ -367,18 +367,34 @@ impl Planner<'_> {
         };
         let mut margins = margins_at(None).map(|b| b.need);
         let (p, q) = (build(false, &margins)?, build(true, &margins)?);
-        let (mut x, mut row) = self.solve(name, "bounce", &p, Some(&q))?;
+        let (mut x, mut row) = self.solve(name, "bounce", &p, Some(&q), Vec::new())?;
+        // The stage `margins` (none when the first search did not solve the problem).
+        let first_stages = row.stages.clone();
+        let mut effort = StageEffort::default();
+        let mut stopped = None;
         let (mut solves, mut last_slack) = (1, f64::NEG_INFINITY);
-        while self.unsolved.last().is_none_or(|u| u.problem != name)
-            && another_round(&margins_at(Some(&x)), &mut margins, solves, &mut last_slack)
-        {
+        while self.unsolved.last().is_none_or(|u| u.problem != name) {
+            if let Err(why) =
+                another_round(&margins_at(Some(&x)), &mut margins, solves, &mut last_slack)
+            {
+                stopped = Some(why);
+                break;
+            }
             solves += 1;
             let p = build(false, &margins)?;
             // An answer the raised margins cannot be solved from is kept as it is.
-            let Some(next) = self.resolve_from(name, &p, &x, &row) else {
+            let Some(next) = self.resolve_from(name, &p, &x, &row, &mut effort) else {
+                stopped = Some("re-solve failed");
                 break;
             };
             (x, row) = next;
+        }
+        row.stages = first_stages;
+        if let Some(why) = stopped {
+            row.stages.push(effort.done("margins", why));
+        }
+        if let Some(last) = self.current.last_mut().filter(|r| r.name == name) {
+            *last = row.clone();
         }
         Ok(([x[..n_first].to_vec(), x[n_first..].to_vec()], row))
     }

@@ -5,8 +5,8 @@
 use crate::motion::trajectory::sample_postures;
 use crate::plan::{
     CarriedOut, EvaluationsOut, FamilyOut, HeldBoxOut, HeldCylinderOut, IncompleteOut, MovementOut,
-    ObjectOut, Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, TargetOut, UnsolvedOut,
-    WorkingSetOut, SCHEMA,
+    ObjectOut, Plan, ProblemOut, SearchOut, SegmentOut, SettingsOut, StageOut, TargetOut,
+    UnsolvedOut, WorkingSetOut, SCHEMA,
 };
 use crate::planner::problems::{
     bounce_posture_with, final_posture, sample_margins, screen_pairs, BetweenSamples, PoseTarget,
@@ -208,18 +208,48 @@ fn terms_out(rep: &nlp_core::PointReport) -> Vec<crate::plan::TermOut> {
 /// on the relaxation from its own start, then on `p` itself from the relaxation's answer; the
 /// result is `p`'s, its time, evaluations and iterations both phases'. Without a relaxation,
 /// or should it or the second phase not succeed, `search` runs on `p` from its own start.
+///
+/// `search` returns its answer and the solver calls it made. Each phase that ran is appended
+/// to `stages` as a stage of that name ([`StageOut`]): `relaxation`, `exact` (the search on
+/// `p` from the relaxation's answer, or without a relaxation from its own start), `fallback`
+/// (the search on `p` from its own start after a relaxation or exact phase that did not
+/// succeed). Each one's time is its result's `time_total` (that of a search that could not run
+/// is measured around it), so that the result's time is the sum of `relaxation` and `exact`,
+/// or that of `fallback` alone.
 pub fn solve_through_relaxation<F>(
     p: &Problem,
     relaxed: Option<&Problem>,
+    stages: &mut Vec<StageOut>,
     mut search: F,
 ) -> Result<backends::SolveResult, backends::SolverError>
 where
-    F: FnMut(&Problem, &Start) -> Result<backends::SolveResult, backends::SolverError>,
+    F: FnMut(&Problem, &Start) -> Result<(backends::SolveResult, usize), backends::SolverError>,
 {
+    let mut phase = |stage: &str, q: &Problem, start: &Start, stages: &mut Vec<StageOut>| {
+        let started = std::time::Instant::now();
+        let r = search(q, start);
+        stages.push(match &r {
+            Ok((r, solves)) => StageOut {
+                stage: stage.to_string(),
+                time_s: r.time_total.as_secs_f64(),
+                solves: *solves,
+                iterations: r.iterations,
+                outcome: solved_or_failed(r.status.is_success()).to_string(),
+            },
+            Err(_) => StageOut {
+                stage: stage.to_string(),
+                time_s: started.elapsed().as_secs_f64(),
+                solves: 1,
+                iterations: None,
+                outcome: "error".to_string(),
+            },
+        });
+        r.map(|(r, _)| r)
+    };
     if let Some(q) = relaxed {
-        if let Ok(r1) = search(q, &Start::of(q)) {
+        if let Ok(r1) = phase("relaxation", q, &Start::of(q), stages) {
             if r1.status.is_success() {
-                let r2 = search(p, &Start::point(r1.x.clone()));
+                let r2 = phase("exact", p, &Start::point(r1.x.clone()), stages);
                 if let Ok(mut r2) = r2 {
                     if r2.status.is_success() {
                         r2.time_total += r1.time_total;
@@ -234,8 +264,58 @@ where
                 }
             }
         }
+        return phase("fallback", p, &Start::of(p), stages);
     }
-    search(p, &Start::of(p))
+    phase("exact", p, &Start::of(p), stages)
+}
+
+/// A stage's outcome for a solve that did (`solved`) or did not (`failed`) succeed.
+fn solved_or_failed(success: bool) -> &'static str {
+    if success {
+        "solved"
+    } else {
+        "failed"
+    }
+}
+
+/// A stage's record in the making: the time, solver calls and iterations of its solves.
+#[derive(Clone, Debug, Default)]
+struct StageEffort {
+    time_s: f64,
+    solves: usize,
+    iterations: Option<usize>,
+}
+
+impl StageEffort {
+    /// Adds one solve's time, calls and iterations.
+    fn add(&mut self, time_s: f64, solves: usize, iterations: Option<usize>) {
+        self.time_s += time_s;
+        self.solves += solves;
+        self.iterations = match (self.iterations, iterations) {
+            (Some(a), Some(b)) => Some(a + b),
+            (a, b) => a.or(b),
+        };
+    }
+    /// Adds a solve that could not run, started at `started`.
+    fn add_error(&mut self, started: std::time::Instant) {
+        self.add(started.elapsed().as_secs_f64(), 1, None);
+    }
+    /// Adds the solves of every one of `stages`.
+    fn add_stages(&mut self, stages: &[StageOut]) {
+        for s in stages {
+            self.add(s.time_s, s.solves, s.iterations);
+        }
+    }
+    /// The stage `stage` that ended with `outcome`.
+    fn done(self, stage: &str, outcome: &str) -> StageOut {
+        StageOut {
+            stage: stage.to_string(),
+            time_s: self.time_s,
+            solves: self.solves,
+            iterations: self.iterations,
+            outcome: outcome.to_string(),
+        }
+    }
 }
 
 impl Planner<'_> {
@@ -246,25 +326,32 @@ impl Planner<'_> {
     /// and the problem itself is then solved from its answer; the row describes the problem
     /// itself, its time both phases. Should the relaxation or the second phase fail, the
     /// problem is searched on its own.
+    ///
+    /// The row's stages are `stages` (those that ran before, `turns`) and the phases of
+    /// [`solve_through_relaxation`].
     fn solve(
         &mut self,
         name: &str,
         kind: &str,
         p: &Problem,
         relaxed: Option<&Problem>,
+        mut stages: Vec<StageOut>,
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         self.progress.start(name, p.n(), p.m());
         self.progress.problem(kind, p, relaxed);
         let mut working_set = None;
         let mut search = None;
-        let r = solve_through_relaxation(p, relaxed, |q, start| {
+        let r = solve_through_relaxation(p, relaxed, &mut stages, |q, start| {
             self.search(kind, q, start, &mut search, &mut working_set)
         });
         let r = r.map_err(|e| PlanError::Solver {
             problem: name.to_string(),
             message: e.to_string(),
         })?;
-        let row = problem_row(name, kind, p, &r, working_set, search);
+        let row = ProblemOut {
+            stages,
+            ..problem_row(name, kind, p, &r, working_set, search)
+        };
         self.current.push(row.clone());
         // A solver that refuses its options has solved nothing: an option error, not an
         // unsolved problem with a worst row at the start (issue 12, item 10).
@@ -320,7 +407,8 @@ impl Planner<'_> {
     }
 
     /// One problem from its start: multi-start for bounce problems, working sets where the
-    /// settings ask for them, else one solve.
+    /// settings ask for them, else one solve. Returns the answer and the solver calls made
+    /// (the starts solved, the rounds, or 1).
     fn search(
         &mut self,
         kind: &str,
@@ -328,7 +416,7 @@ impl Planner<'_> {
         start: &Start,
         search: &mut Option<SearchOut>,
         working_set: &mut Option<WorkingSetOut>,
-    ) -> Result<backends::SolveResult, backends::SolverError> {
+    ) -> Result<(backends::SolveResult, usize), backends::SolverError> {
         let settings = &self.sc.settings;
         if kind == "bounce" && settings.bounce_starts > 1 && !settings.working_set {
             let opts = backends::MultiStartOptions {
@@ -352,7 +440,7 @@ impl Planner<'_> {
                         .map(|s| s.verified.then_some(s.objective))
                         .collect(),
                 });
-                ms.result
+                (ms.result, ms.starts.len())
             })
         } else if settings.working_set {
             backends::solve_working_set(
@@ -368,14 +456,14 @@ impl Planner<'_> {
                     rounds: w.rounds.len(),
                     rows,
                 });
-                w.result
+                (w.result, w.rounds.len())
             })
         } else {
             let mut obs = self
                 .progress
                 .observer(p.name(), self.solver.name())
                 .unwrap_or_else(|| Box::new(backends::NoObserver));
-            self.solver.solve(p, start, obs.as_mut())
+            self.solver.solve(p, start, obs.as_mut()).map(|r| (r, 1))
         }
     }
 
@@ -388,7 +476,8 @@ impl Planner<'_> {
     ) -> Result<(Vec<f64>, ProblemOut), PlanError> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
         let p = final_posture(name, robot, setting, target, settings)?.compile()?;
-        let turned = self.turned_start(name, setting, target)?;
+        let mut stages = Vec::new();
+        let turned = self.turned_start(name, setting, target, &mut stages)?;
         let relaxed = crate::planner::problems::relaxation_settings(
             settings,
             turned.is_none() && crate::planner::problems::orientation_far(setting, target),
@@ -398,7 +487,7 @@ impl Planner<'_> {
         if let Some(x) = &turned {
             q.set_start(x)?;
         }
-        self.solve(name, "final", &p, Some(&q))
+        self.solve(name, "final", &p, Some(&q), stages)
     }
 
     /// Where the hand is turned far from `target` at the start ([`orientation_far`]): the
@@ -406,11 +495,16 @@ impl Planner<'_> {
     /// solved without the obstacles from the previous answer, as the start of the final
     /// posture problem's relaxation; `None` when the hand is not turned far or a step is not
     /// solved (the relaxation then starts where it would, with the squared pose rows).
+    ///
+    /// When the hand is turned far, the steps are the stage `turns`, appended to `stages`
+    /// (`solved`, or `failed` or `error` at the first step not solved); its time is that of
+    /// the steps' solves, which the problem's own time does not count.
     fn turned_start(
         &self,
         name: &str,
         setting: &ArmSetting,
         target: &PoseTarget,
+        stages: &mut Vec<StageOut>,
     ) -> Result<Option<Vec<f64>>, PlanError> {
         if !crate::planner::problems::orientation_far(setting, target) {
             return Ok(None);
@@ -418,19 +512,38 @@ impl Planner<'_> {
         let (robot, settings) = (&self.sc.robot, &self.sc.settings);
         let free = setting.inscribed();
         let mut x: Option<Vec<f64>> = None;
+        let mut effort = StageEffort::default();
         for t in crate::planner::problems::turn_in_steps(setting, target) {
             let mut p = final_posture(name, robot, &free, &t, settings)?.compile()?;
             if let Some(x) = &x {
                 p.set_start(x)?;
             }
+            let started = std::time::Instant::now();
             match self
                 .solver
                 .solve(&p, &Start::of(&p), &mut backends::NoObserver)
             {
-                Ok(r) if r.status.is_success() => x = Some(r.x),
-                _ => return Ok(None),
+                Ok(r) if r.status.is_success() => {
+                    effort.add(r.time_total.as_secs_f64(), 1, r.iterations);
+                    x = Some(r.x);
+                }
+                other => {
+                    let outcome = match &other {
+                        Ok(r) => {
+                            effort.add(r.time_total.as_secs_f64(), 1, r.iterations);
+                            "failed"
+                        }
+                        Err(_) => {
+                            effort.add_error(started);
+                            "error"
+                        }
+                    };
+                    stages.push(effort.done("turns", outcome));
+                    return Ok(None);
+                }
             }
         }
+        stages.push(effort.done("turns", "solved"));
         Ok(x)
     }
 
@@ -472,15 +585,28 @@ impl Planner<'_> {
                 return Err(e);
             }
         };
+        // The stage `margins`: its solves, and why it stopped (`None` when it did not run, the
+        // first search not having solved the problem).
+        let first_stages = row.stages.clone();
+        let mut effort = StageEffort::default();
+        let mut stopped = None;
         let (mut solves, mut last_slack) = (1, f64::NEG_INFINITY);
-        while self.unsolved.last().is_none_or(|u| u.problem != name)
-            && another_round(
+        loop {
+            if self.unsolved.last().is_some_and(|u| u.problem == name) {
+                if solves > 1 {
+                    stopped = Some("unsolved");
+                }
+                break;
+            }
+            if let Err(why) = another_round(
                 &[margins_at(Some(&x))],
                 std::slice::from_mut(&mut margins),
                 solves,
                 &mut last_slack,
-            )
-        {
+            ) {
+                stopped = Some(why);
+                break;
+            }
             solves += 1;
             let p = bounce_posture_with(
                 name,
@@ -494,7 +620,7 @@ impl Planner<'_> {
                 Some(&margins),
             )?
             .compile()?;
-            (x, row) = match self.resolve_from(name, &p, &x, &row) {
+            (x, row) = match self.resolve_from(name, &p, &x, &row, &mut effort) {
                 Some(next) => next,
                 None => {
                     // Searched anew with the raised margins.
@@ -506,12 +632,19 @@ impl Planner<'_> {
                     let (x, again) = match again {
                         Ok(v) => v,
                         Err(e) => {
+                            // The new search's row, if it has one, as the problem's record.
+                            if let Some(r) = self.current.last_mut().filter(|r| r.name == name) {
+                                effort.add_stages(&r.stages);
+                                r.stages = first_stages.clone();
+                                r.stages.push(effort.done("margins", "unsolved"));
+                            }
                             if let Some(r) = self.current.last().cloned() {
                                 self.progress.done(&r);
                             }
                             return Err(e);
                         }
                     };
+                    effort.add_stages(&again.stages);
                     let row = add_effort(again, &earlier);
                     if let Some(last) = self.current.last_mut() {
                         *last = row.clone();
@@ -520,6 +653,13 @@ impl Planner<'_> {
                 }
             };
         }
+        row.stages = first_stages;
+        if let Some(why) = stopped {
+            row.stages.push(effort.done("margins", why));
+        }
+        if let Some(last) = self.current.last_mut().filter(|r| r.name == name) {
+            *last = row.clone();
+        }
         self.progress.done(&row);
         Ok((x, row))
     }
@@ -527,19 +667,25 @@ impl Planner<'_> {
     /// Solves bounce problem `p` again from `x` (one start), after its margins between samples
     /// were raised. The problem's row in `self.current` (`row`) becomes the new solve's, with
     /// the effort of the earlier ones added and its search and working-set records kept.
-    /// `None` when the solve fails; the earlier row then stays.
+    /// `None` when the solve fails; the earlier row then stays. The solve, failed or not, is
+    /// added to `margins`, the stage it belongs to.
     fn resolve_from(
         &mut self,
         name: &str,
         p: &Problem,
         x: &[f64],
         row: &ProblemOut,
+        margins: &mut StageEffort,
     ) -> Option<(Vec<f64>, ProblemOut)> {
+        let started = std::time::Instant::now();
         let r = self
             .solver
-            .solve(p, &Start::point(x.to_vec()), &mut backends::NoObserver)
-            .ok()
-            .filter(|r| r.status.is_success())?;
+            .solve(p, &Start::point(x.to_vec()), &mut backends::NoObserver);
+        match &r {
+            Ok(r) => margins.add(r.time_total.as_secs_f64(), 1, r.iterations),
+            Err(_) => margins.add_error(started),
+        }
+        let r = r.ok().filter(|r| r.status.is_success())?;
         let earlier = self.current.pop().unwrap_or_else(|| row.clone());
         let out = problem_row(
             name,
@@ -591,7 +737,7 @@ impl Planner<'_> {
                 Some(margins),
             )?
             .compile()?;
-            return self.solve(name, "bounce", &full, Some(&relaxed));
+            return self.solve(name, "bounce", &full, Some(&relaxed), Vec::new());
         }
         let start = full.start().to_vec();
         let mut pairs = screen_pairs(
@@ -604,6 +750,8 @@ impl Planner<'_> {
         );
         let (mut time, mut time_eval, mut iterations) = (0.0, 0.0, None);
         let mut evaluations: Option<EvaluationsOut> = None;
+        // The stage `screening`: every screened solve, ending as the last one did.
+        let mut screening = StageEffort::default();
         loop {
             let p = bounce_posture_with(
                 name,
@@ -618,11 +766,16 @@ impl Planner<'_> {
             )?
             .compile()?;
             let was = std::mem::replace(&mut self.screened, true);
-            let solved = self.solve(name, "bounce", &p, None);
+            let solved = self.solve(name, "bounce", &p, None, Vec::new());
             self.screened = was;
             let (x, row) = solved?;
             // The row of the whole problem replaces those of the screened solves.
             self.current.pop();
+            screening.add_stages(&row.stages);
+            let outcome = row
+                .stages
+                .last()
+                .map_or_else(|| "solved".to_string(), |s| s.outcome.clone());
             time += row.time_s;
             time_eval += row.time_eval_s;
             evaluations = match (evaluations, row.evaluations) {
@@ -667,6 +820,7 @@ impl Planner<'_> {
                     max_violation: rep.max_violation,
                     families,
                     terms: terms_out(&rep),
+                    stages: vec![screening.done("screening", &outcome)],
                     ..row
                 };
                 self.current.push(row.clone());
@@ -796,26 +950,32 @@ impl Planner<'_> {
 }
 
 /// One round of the fixed point between samples (issue 11, section 3) after an answer whose
-/// rows need `between` (one per arm of the problem): whether to solve again, with `margins`
-/// raised to what the answer needs. It stops when every row keeps its clearance between
-/// samples, when [`MARGIN_ROUNDS`] solves are spent, and when raising no longer helps: the
-/// least slack gained less than [`MARGIN_PROGRESS`] since `last_slack`, or no margin grew (a
-/// dip next to a given posture, which no margin moves).
+/// rows need `between` (one per arm of the problem): whether to solve again (`Ok`), with
+/// `margins` raised to what the answer needs. It stops when every row keeps its clearance
+/// between samples, when [`MARGIN_ROUNDS`] solves are spent, and when raising no longer helps:
+/// the least slack gained less than [`MARGIN_PROGRESS`] since `last_slack`, or no margin grew
+/// (a dip next to a given posture, which no margin moves).
+///
+/// `Err` says why it stops, the outcome of the stage `margins` ([`StageOut::outcome`]):
+/// `settled`, `solve limit`, `no progress` or `not raised`.
 fn another_round(
     between: &[BetweenSamples],
     margins: &mut [SampleMargins],
     solves: usize,
     last_slack: &mut f64,
-) -> bool {
+) -> Result<(), &'static str> {
     let slack = between
         .iter()
         .map(|b| b.slack)
         .fold(f64::INFINITY, f64::min);
-    if between.iter().all(|b| b.holds())
-        || solves == MARGIN_ROUNDS
-        || slack <= *last_slack + MARGIN_PROGRESS
-    {
-        return false;
+    if between.iter().all(|b| b.holds()) {
+        return Err("settled");
+    }
+    if solves == MARGIN_ROUNDS {
+        return Err("solve limit");
+    }
+    if slack <= *last_slack + MARGIN_PROGRESS {
+        return Err("no progress");
     }
     let mut raised = false;
     for (m, b) in margins.iter_mut().zip(between) {
@@ -823,11 +983,13 @@ fn another_round(
     }
     if raised {
         *last_slack = slack;
+        Ok(())
+    } else {
+        Err("not raised")
     }
-    raised
 }
 
-/// The row of problem `p` solved as `r`.
+/// The row of problem `p` solved as `r`, without stage records (the caller adds them).
 fn problem_row(
     name: &str,
     kind: &str,
@@ -865,9 +1027,11 @@ fn problem_row(
     }
 }
 
-/// `row` with the time, evaluations and iterations of `earlier` solves added.
+/// `row` with the time, evaluations and iterations of `earlier` solves added, and the stage
+/// records of `earlier` (the caller records the stage of `row`'s solve).
 fn add_effort(row: ProblemOut, earlier: &ProblemOut) -> ProblemOut {
     ProblemOut {
+        stages: earlier.stages.clone(),
         time_s: row.time_s + earlier.time_s,
         time_eval_s: row.time_eval_s + earlier.time_eval_s,
         evaluations: match (row.evaluations, earlier.evaluations) {

@@ -257,7 +257,7 @@ impl Runner<'_, '_> {
             return Err(solver.available().to_string());
         }
         // Through the relaxation, as the planner solves (issue 11).
-        crate::planner::solve_through_relaxation(p, relaxed, |q, start| {
+        crate::planner::solve_through_relaxation(p, relaxed, &mut Vec::new(), |q, start| {
             if kind == "bounce" && self.opts.starts > 1 {
                 let o = backends::MultiStartOptions {
                     starts: self.opts.starts,
@@ -265,10 +265,13 @@ impl Runner<'_, '_> {
                     threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
                     ..backends::MultiStartOptions::default()
                 };
-                backends::solve_multistart(solver, q, start, &o).map(|m| m.result)
+                backends::solve_multistart(solver, q, start, &o).map(|m| {
+                    let solves = m.starts.len();
+                    (m.result, solves)
+                })
             } else {
                 let mut live = LiveLine::new(format!("{} {}", q.name(), solver.name()));
-                solver.solve(q, start, &mut live)
+                solver.solve(q, start, &mut live).map(|r| (r, 1))
             }
         })
         .map_err(|e| e.to_string())
