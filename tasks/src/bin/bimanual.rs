@@ -230,6 +230,23 @@ impl Progress for Printer {
                     .collect();
                 eprintln!("    evaluations: {}", parts.join(", "));
             }
+            if !r.stages.is_empty() {
+                let parts: Vec<String> = r
+                    .stages
+                    .iter()
+                    .map(|s| {
+                        format!(
+                            "{} {:.3} s ({} solve{}, {})",
+                            s.stage,
+                            s.time_s,
+                            s.solves,
+                            if s.solves == 1 { "" } else { "s" },
+                            s.outcome
+                        )
+                    })
+                    .collect();
+                eprintln!("    stages: {}", parts.join(", "));
+            }
         } else {
             eprintln!("  {}: {} in {:.3} s", r.name, r.status, r.time_s);
         }
