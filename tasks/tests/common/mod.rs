@@ -59,6 +59,7 @@ pub fn solved(name: &str, kind: &str) -> ProblemOut {
         working_set: None,
         search: None,
         evaluations: None,
+        stages: vec![],
     }
 }
 
