@@ -349,5 +349,26 @@ fn plan_timings_prints_each_problems_stages() {
     }
     assert!(lines[0].starts_with("relaxation ") || lines[0].starts_with("turns "));
     assert!(lines[1].contains("margins "), "{}", lines[1]);
+    // Then the run's own stages, each a wall time, planning at least the problems' solves.
+    let run: Vec<&str> = err
+        .lines()
+        .filter_map(|l| l.strip_prefix("stages of the run: "))
+        .collect();
+    assert_eq!(run.len(), 1, "{err}");
+    let laps: Vec<(&str, f64)> = run[0]
+        .split(", ")
+        .map(|lap| {
+            let (name, t) = lap.strip_suffix(" s").unwrap().rsplit_once(' ').unwrap();
+            (name, t.parse::<f64>().unwrap())
+        })
+        .collect();
+    let names: Vec<&str> = laps.iter().map(|l| l.0).collect();
+    assert_eq!(
+        names,
+        ["planning", "check", "plots", "view", "human-likeness and commit"]
+    );
+    let solves: f64 = problems(&plan).map(|r| r.time_s).sum();
+    assert!(laps[0].1 >= solves - 1e-3, "{laps:?} against {solves}");
+    assert!(laps.iter().all(|l| l.1 >= 0.0));
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -624,6 +624,39 @@ fn print_table<'a>(rows: impl Iterator<Item = &'a ProblemOut>) {
     }
 }
 
+/// Wall time of the stages of a `plan` run after the problems' own (`--timings`): planning
+/// (every problem, their stages in each problem's line), the plan's check, the plots, the 3D
+/// view, the human-likeness summary with the output set's commit.
+struct RunClock {
+    since: std::time::Instant,
+    laps: Vec<(&'static str, f64)>,
+}
+
+impl RunClock {
+    /// A clock whose first stage begins now.
+    fn start() -> Self {
+        Self {
+            since: std::time::Instant::now(),
+            laps: Vec::new(),
+        }
+    }
+
+    /// Ends the stage `name` now; the next one begins.
+    fn lap(&mut self, name: &'static str) {
+        let now = std::time::Instant::now();
+        self.laps.push((name, (now - self.since).as_secs_f64()));
+        self.since = now;
+    }
+
+    fn summary(&self) -> String {
+        self.laps
+            .iter()
+            .map(|(n, t)| format!("{n} {t:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 fn plan_cmd(
     path: &std::path::Path,
     solver: Option<&str>,
@@ -648,12 +681,15 @@ fn plan_cmd(
     // The output folder must take the output before anything is solved (issue 12, item 7).
     let set = tasks::plan::file::OutputSet::prepare(out)
         .with_context(|| format!("output folder `{}` cannot be written", out.display()))?;
+    // The run's own stages after the problems' (`--timings`): wall time of each.
+    let mut clock = RunClock::start();
     let run = tasks::planner::plan_with(
         &sc,
         s.as_ref(),
         &mut Printer { timings },
         &tasks::planner::PlanOptions { keep_going },
     );
+    clock.lap("planning");
     let rows: Vec<ProblemOut> = run.problems().cloned().collect();
     // An error before any problem was solved (the scene at rest, a model): nothing is known.
     if rows.is_empty() {
@@ -701,6 +737,7 @@ fn plan_cmd(
     // plan that fails it replaces nothing; it is kept as `plan.failed.json` to be looked at.
     let report = tasks::verify::check_plan(&p, &sc.robot)
         .context("the plan made cannot be checked (a bug of the planner)")?;
+    clock.lap("check");
     if !report.passed() {
         let failed = out.join(tasks::plan::file::FAILED_PLAN);
         tasks::files::write_json_atomic(&failed, &p)
@@ -720,6 +757,7 @@ fn plan_cmd(
         .with_context(|| format!("cannot write {}", file.display()))?;
     let files = tasks::report::plots::write_plots(&p, &sc.robot, set.staging())
         .with_context(|| format!("cannot write the plots in {}", out.display()))?;
+    clock.lap("plots");
     // The 3D view is part of the set (issue 15).
     let view = out.join(tasks::report::view::VIEW_FILE);
     let staged_view = set.staging().join(tasks::report::view::VIEW_FILE);
@@ -731,9 +769,14 @@ fn plan_cmd(
         &staged_view,
     )
     .with_context(|| format!("cannot write {}", view.display()))?;
+    clock.lap("view");
     let human = tasks::report::humanlike::humanlike(&p, &sc.robot)?;
     set.commit()
         .with_context(|| format!("cannot move the output into {}", out.display()))?;
+    clock.lap("human-likeness and commit");
+    if timings {
+        eprintln!("stages of the run: {}", clock.summary());
+    }
     let st = &sc.settings;
     println!(
         "scenario {} with {}; N_T = {}, T_d = {} s, t_b = {}; pose rows: {}",
