@@ -365,10 +365,51 @@ fn plan_timings_prints_each_problems_stages() {
     let names: Vec<&str> = laps.iter().map(|l| l.0).collect();
     assert_eq!(
         names,
-        ["planning", "check", "plots", "view", "human-likeness and commit"]
+        [
+            "planning",
+            "check",
+            "plots",
+            "view",
+            "human-likeness and commit"
+        ]
     );
     let solves: f64 = problems(&plan).map(|r| r.time_s).sum();
     assert!(laps[0].1 >= solves - 1e-3, "{laps:?} against {solves}");
     assert!(laps.iter().all(|l| l.1 >= 0.0));
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Keeps every row the planner reports as done.
+#[derive(Default)]
+struct Reported(Vec<ProblemOut>);
+
+impl tasks::planner::Progress for Reported {
+    fn done(&mut self, row: &ProblemOut) {
+        self.0.push(row.clone());
+    }
+}
+
+#[test]
+fn each_problem_is_reported_once_with_the_stages_the_plan_records() {
+    // The hand-over and the carry by both arms: joint bounce problems report their row after
+    // their margins between samples, as one-arm bounce problems do.
+    let sc = Scenario::from_file(common::root().join("scenarios/toy-vehicle-both.toml")).unwrap();
+    let s = build_solver(&sc.solver, None).unwrap();
+    let mut seen = Reported::default();
+    let p = plan(&sc, s.as_ref(), &mut seen).unwrap();
+    let rows: Vec<&ProblemOut> = problems(&p).collect();
+    assert_eq!(seen.0.len(), rows.len());
+    for (done, row) in seen.0.iter().zip(rows) {
+        assert_eq!(done.name, row.name);
+        assert_eq!(done.stages, row.stages, "{}", row.name);
+        assert_eq!(done.objective, row.objective, "{}", row.name);
+        if row.kind == "bounce" {
+            assert!(
+                names(row).contains(&"margins"),
+                "{}: {:?}",
+                row.name,
+                names(row)
+            );
+        }
+    }
 }

@@ -388,7 +388,20 @@ impl Planner<'_> {
         };
         let mut margins = margins_at(None).map(|b| b.need);
         let (p, q) = (build(false, &margins)?, build(true, &margins)?);
-        let (mut x, mut row) = self.solve(name, "bounce", &p, Some(&q), Vec::new())?;
+        // The row is reported once, at the end, with the stage `margins` (as `solve_bounce`
+        // does); a first search that fails reports its own.
+        let was = std::mem::replace(&mut self.screened, true);
+        let first = self.solve(name, "bounce", &p, Some(&q), Vec::new());
+        self.screened = was;
+        let (mut x, mut row) = match first {
+            Ok(v) => v,
+            Err(e) => {
+                if let Some(r) = self.current.last().filter(|r| r.name == name).cloned() {
+                    self.progress.done(&r);
+                }
+                return Err(e);
+            }
+        };
         // The stage `margins` (none when the first search did not solve the problem).
         let first_stages = row.stages.clone();
         let mut effort = StageEffort::default();
@@ -417,6 +430,7 @@ impl Planner<'_> {
         if let Some(last) = self.current.last_mut().filter(|r| r.name == name) {
             *last = row.clone();
         }
+        self.progress.done(&row);
         Ok(([x[..n_first].to_vec(), x[n_first..].to_vec()], row))
     }
 
