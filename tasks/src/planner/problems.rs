@@ -572,7 +572,7 @@ pub fn screen_pairs(
 /// [`bounce_posture`] with, for a screened problem, only the obstacle and other-arm `pairs`
 /// (each at every sample; their rows are labelled `obstacles[i=3,pair=blue_column/wrist]` and
 /// `other_arm[i=3,pair=wrist/4]`; `None`: every pair), and with the between-samples `margins`
-/// added to the rows ([`sample_margins`]; `None`: the rows hold at the samples only, with the
+/// added to the rows ([`sample_margins`](super::margins::sample_margins); `None`: the rows hold at the samples only, with the
 /// user's `sample_margin`).
 #[allow(clippy::too_many_arguments)]
 pub fn bounce_posture_with(
@@ -616,7 +616,7 @@ pub fn add_bounce_arm(
 }
 
 /// [`add_bounce_arm`] with the between-samples `margins` added to the rows
-/// ([`sample_margins`]; `None`: none).
+/// ([`sample_margins`](super::margins::sample_margins); `None`: none).
 #[allow(clippy::too_many_arguments)]
 pub fn add_bounce_arm_with(
     m: &mut Model,

@@ -159,7 +159,7 @@ pub fn rests_on(held: &robot_model::PreparedSolid, support: &robot_model::Solid)
             <= STANDING
 }
 
-/// The most spheres of a held box's covering ([`CarriedObject::box_covering`]): 16 cover the
+/// The most spheres of a held box's covering ([`robot_model::CarriedObject::box_covering`]): 16 cover the
 /// toy vehicle's base (500 x 500 x 30 mm) at most 74.6 mm beyond a face, where 9 would be
 /// 104 mm and 25 would be 57 mm; every sphere adds rows against the torso and each obstacle
 /// at each sample. A choice of this project.

@@ -32,20 +32,20 @@ pub struct PlannerSettings {
     pub obstacle_clearance: f64,
     /// The approach clearance schedule eps(t) of eq. (14): `(tau_end, clearance)` pieces in
     /// increasing `tau_end < 1`; after the last piece the clearance closes continuously onto the
-    /// contact at tau = 1 ([`TargetClearance`]; as printed the row is infeasible at tau = 1,
+    /// contact at tau = 1 ([`TargetClearance`](crate::scenario::semantics::TargetClearance); as printed the row is infeasible at tau = 1,
     /// where the fingers touch the object: aros-facts.md, readings).
     pub target_clearance: Vec<(f64, f64)>,
     /// Solutions keep this far inside the arm's joint limits (rad; HUMP keeps 1 degree).
     pub limit_margin: f64,
     /// A user margin (mm) added on top to the torso, table, other-arm and target rows of a
     /// bounce problem (default 0). Those rows hold at the samples only; what keeps them
-    /// between samples is the margins derived from the motion ([`sample_margins`], issue 11,
+    /// between samples is the margins derived from the motion ([`sample_margins`](crate::planner::margins::sample_margins), issue 11,
     /// section 3), which replaced this setting's former 0.5 mm (it covered the toy-vehicle
     /// task at N_T = 20, not a small scene at N_T = 7 or 10, which dipped 1 to 1.8 mm into the
     /// table between samples).
     pub sample_margin: f64,
     /// Screening of the bounce problems (issue 6): solve with only the obstacle and other-arm
-    /// pairs that come within [`SCREEN_DISTANCE`] of contact along the direct movement, check
+    /// pairs that come within [`SCREEN_DISTANCE`](crate::planner::problems::SCREEN_DISTANCE) of contact along the direct movement, check
     /// every row at the solution, and solve again with the pairs near the solution added while
     /// any row is violated. The answer satisfies every row; the optimum may differ from the
     /// unscreened one by the solver's tolerance. Off by default.

@@ -15,7 +15,7 @@ pub struct Obstacle {
     pub exempt_carried: bool,
     /// The carried object rests on it at the start (issue 16: the base lifted from its
     /// stand): its spheres are exempt against it, and its lowest point keeps above the
-    /// obstacle's top instead (the table row's floor, [`held_floor`]), which keeps it clear
+    /// obstacle's top instead (the table row's floor, [`held_floor`](crate::planner::problems::held_floor)), which keeps it clear
     /// of the whole obstacle.
     pub carried_rests: bool,
 }
