@@ -7,7 +7,7 @@
 //!
 //! | stage | job | may use |
 //! |---|---|---|
-//! | [`files`] | atomic writes, hashes | |
+//! | [`files`] | bounded reads, atomic writes into regular files, hashes | |
 //! | [`plan`] | the plan file: its schema, reading it, the output set, the robot pin | files |
 //! | [`motion`] | postures from variables, spheres at a posture, the movement's profile in time | |
 //! | [`error`](PlanError) | the planner's errors | |

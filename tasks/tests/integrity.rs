@@ -446,12 +446,13 @@ fn a_new_output_set_replaces_the_old_one_whole() {
     let f = d.join("one.toml");
     std::fs::write(&f, one_reach("", "")).unwrap();
     let out = d.join("out");
-    std::fs::create_dir_all(out.join(".bimanual-staging.1.0")).unwrap();
+    // Left by a run that was killed (no process has a pid above Linux's PID_MAX_LIMIT, 2^22).
+    std::fs::create_dir_all(out.join(".bimanual-staging.99999999.0")).unwrap();
     for (name, text) in [
         ("plan.json", "old plan"),
         ("movement1_joints.svg", "old"),
         ("movement5_scene.svg", "stale"),
-        (".plan.json.tmp.1.0", "left by kill -9"),
+        (".plan.json.tmp.99999999.0", "left by kill -9"),
         ("notes.txt", "the user's"),
     ] {
         std::fs::write(out.join(name), text).unwrap();

@@ -403,8 +403,9 @@ impl Progress for LiveRegress<'_> {
 fn regress_cmd(scenario: &std::path::Path, golden: &std::path::Path, update: bool) -> Result<()> {
     use tasks::study::regress::{Comparer, Golden, Provenance, Regression, Tolerances};
     let sc = Scenario::from_file(scenario)?;
-    let text = std::fs::read_to_string(scenario)
-        .with_context(|| format!("cannot read {}", scenario.display()))?;
+    let text =
+        tasks::files::read_bounded(scenario, tasks::files::SCENARIO_FILE_LIMIT, "a scenario")
+            .with_context(|| format!("cannot read {}", scenario.display()))?;
     let s = build_solver(&sc.solver, None)?;
     let old: Option<Golden> = if update && !golden.exists() {
         None

@@ -1,7 +1,7 @@
 //! The plan file on disk: reading it with errors that name the file, the output set that
 //! `plan` writes (staged, then committed whole), and the robot file a plan pins.
 
-use crate::files::{sha256_hex, write_atomic, COUNTER};
+use crate::files::{output_target, sha256_hex, write_atomic, COUNTER};
 use crate::plan::{Plan, SCHEMA};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -42,10 +42,11 @@ pub enum PlanFileError {
 /// Reads and parses a plan file, rejecting a `schema` other than [`SCHEMA`].
 pub fn read_plan(path: impl AsRef<Path>) -> Result<Plan, PlanFileError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| PlanFileError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::files::read_bounded(path, crate::files::PLAN_FILE_LIMIT, "a plan file")
+        .map_err(|source| PlanFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     // The schema first, so that a plan of another version says so rather than failing on a
     // field.
     if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
@@ -80,6 +81,32 @@ pub const STAGING_PREFIX: &str = ".bimanual-staging.";
 /// of a new set, and a set that replaces the previous one removes it.
 pub const FAILED_PLAN: &str = "plan.failed.json";
 
+/// The 3D view of a plan, a file of the output set (`report::view` writes it).
+pub const VIEW_FILE: &str = "view.html";
+
+/// Whether the process `pid` may still be running, so that what it left in an output folder
+/// (a staging folder, a temporary file) may still be in use (issue 25, item 10). This process
+/// counts as running. On Linux a process runs while `/proc/PID` exists; where there is no
+/// `/proc`, every process counts as running (leftovers are then never removed). A dead
+/// process's pid taken again by another process keeps its leftovers until that one ends.
+pub fn process_alive(pid: u32) -> bool {
+    if pid == std::process::id() {
+        return true;
+    }
+    if !Path::new("/proc/self").exists() {
+        return true;
+    }
+    Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// The pid in a leftover's name (`.bimanual-staging.PID.N`, `.NAME.tmp.PID.N`): the second
+/// last of its dot-separated parts.
+fn pid_in(name: &str) -> Option<u32> {
+    let mut parts = name.rsplit('.');
+    parts.next()?.parse::<u64>().ok()?;
+    parts.next()?.parse().ok()
+}
+
 /// Whether `name` is a file of the planner's output set (`plan.json`,
 /// `movement{k}_{kind}.svg`, and [`FAILED_PLAN`] of an earlier run): the files a new set
 /// replaces or removes.
@@ -95,11 +122,14 @@ pub fn is_output_file(name: &str) -> bool {
 }
 
 /// The output set of `plan` being written (issue 12, item 7): [`OutputSet::prepare`] makes
-/// the folder, removes what earlier runs left (staging folders and `.NAME.tmp.*` files) and
-/// proves it writable before any solve; every file of the set is written into a staging folder
-/// inside it; [`OutputSet::commit`] then removes the files of the previous set that the new one
-/// lacks and moves the new files in. A run that fails before the commit leaves the previous
-/// set untouched (the staging folder is removed when the set is dropped).
+/// the folder, removes what earlier runs left (staging folders and `.NAME.tmp.*` files of
+/// processes that are gone: [`process_alive`]) and proves it writable before any solve; every
+/// file of the set is written into a staging folder inside it (`.bimanual-staging.PID.N`);
+/// [`OutputSet::commit`] then removes the files of the previous set that the new one lacks and
+/// moves the new files in. A run that fails before the commit leaves the previous set
+/// untouched (the staging folder is removed when the set is dropped). Two runs into one folder
+/// at once (issue 25, item 10) leave each other's staging folder alone; each commits its own
+/// set, and the folder holds the set of the one that commits last.
 #[derive(Debug)]
 pub struct OutputSet {
     dir: PathBuf,
@@ -116,10 +146,26 @@ impl OutputSet {
         for e in std::fs::read_dir(&dir)?.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             let path = e.path();
-            if name.starts_with(STAGING_PREFIX) && path.is_dir() {
-                let _ = std::fs::remove_dir_all(&path);
-            } else if name.starts_with('.') && name.contains(".tmp.") && path.is_file() {
-                let _ = std::fs::remove_file(&path);
+            // What a process that is gone left (killed: its Drop never ran); a live one's
+            // staging folder and temporary files are in use.
+            let gone = pid_in(&name).is_some_and(|pid| !process_alive(pid));
+            let (is_dir, is_file) = e
+                .file_type()
+                .map_or((false, false), |t| (t.is_dir(), t.is_file()));
+            if name.starts_with(STAGING_PREFIX) && is_dir {
+                if gone {
+                    let _ = std::fs::remove_dir_all(&path);
+                }
+            } else if name.starts_with('.') && name.contains(".tmp.") && is_file {
+                if gone {
+                    let _ = std::fs::remove_file(&path);
+                }
+            } else if is_output_file(&name) || name == VIEW_FILE {
+                // A file of the set that cannot be replaced (a directory, a FIFO, a device, a
+                // link to one) is refused now, before anything is solved.
+                output_target(&path).map_err(|err| {
+                    std::io::Error::new(err.kind(), format!("`{name}` in it: {err}"))
+                })?;
             }
         }
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -148,6 +194,19 @@ impl OutputSet {
             .map(|e| e.map(|e| e.file_name()))
             .collect::<Result<_, _>>()?;
         names.sort();
+        // Every destination must take its file before anything is removed or moved: a regular
+        // file or nothing, or a symbolic link whose target is written (issue 25, item 9).
+        let mut targets = Vec::new();
+        for name in &names {
+            let to = self.dir.join(name);
+            let target = output_target(&to).map_err(|err| {
+                std::io::Error::new(
+                    err.kind(),
+                    format!("`{}` in it: {err}", name.to_string_lossy()),
+                )
+            })?;
+            targets.push(target != to);
+        }
         for e in std::fs::read_dir(&self.dir)?.flatten() {
             let name = e.file_name();
             if is_output_file(&name.to_string_lossy()) && !names.contains(&name) {
@@ -155,11 +214,19 @@ impl OutputSet {
             }
         }
         // plan.json last: a reader that finds the new plan finds its plots.
-        names.sort_by_key(|n| n == "plan.json");
+        let mut names: Vec<(std::ffi::OsString, bool)> = names.into_iter().zip(targets).collect();
+        names.sort_by_key(|(n, _)| n == "plan.json");
         let mut out = Vec::new();
-        for name in names {
+        for (name, linked) in names {
             let to = self.dir.join(&name);
-            std::fs::rename(self.staging.join(&name), &to)?;
+            let from = self.staging.join(&name);
+            if linked {
+                // Through a symbolic link: its target is written, the link kept.
+                write_atomic(&to, &std::fs::read(&from)?)?;
+                std::fs::remove_file(&from)?;
+            } else {
+                std::fs::rename(&from, &to)?;
+            }
             out.push(to);
         }
         if let Ok(d) = std::fs::File::open(&self.dir) {
@@ -248,11 +315,13 @@ pub fn plan_robot(plan: &Plan, plan_path: &Path) -> Result<robot_model::Robot, R
             _ => PathBuf::from("."),
         };
         let file = dir.join(&plan.robot);
-        let text = std::fs::read_to_string(&file).map_err(|e| RobotPinError::Robot {
-            plan: plan_path.to_path_buf(),
-            robot: file.clone(),
-            message: format!("cannot read it: {e}"),
-        })?;
+        let text =
+            crate::files::read_bounded(&file, crate::files::ROBOT_FILE_LIMIT, "a robot file")
+                .map_err(|e| RobotPinError::Robot {
+                    plan: plan_path.to_path_buf(),
+                    robot: file.clone(),
+                    message: format!("cannot read it: {e}"),
+                })?;
         (text, file.display().to_string(), file)
     };
     let found = sha256_hex(text.as_bytes());

@@ -43,7 +43,7 @@ const VIEW_CSS: &str = include_str!("../../assets/view.css");
 /// The schema of the page's data.
 pub const VIEW_SCHEMA: &str = "bimanual-view/1";
 /// The file name `bimanual view` writes beside the plan, and `bimanual plan` into its folder.
-pub const VIEW_FILE: &str = "view.html";
+pub use crate::plan::file::VIEW_FILE;
 
 /// Why a view could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -123,7 +123,9 @@ impl Shapes {
             path: path.to_path_buf(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let text =
+            crate::files::read_bounded(path, crate::files::SCENARIO_FILE_LIMIT, "a scenario")
+                .map_err(|e| err(e.to_string()))?;
         let raw: RawScenarioObjects = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
         let mut by_name = BTreeMap::new();
         for (i, o) in raw.objects.iter().enumerate() {
@@ -886,12 +888,19 @@ window.__viewErrors = [];
     )
 }
 
-/// The robot of a plan: the shipped ARoS for `builtin:aros`, else the plan's robot file.
+/// The robot of a plan: the shipped ARoS for `builtin:aros`, else the plan's robot file (read
+/// bounded, as every user file: [`crate::files::read_bounded`]).
 pub fn plan_robot(plan: &Plan) -> Result<Robot, robot_model::ModelError> {
     if plan.robot == "builtin:aros" {
         Ok(Robot::aros())
     } else {
-        Robot::from_file(&plan.robot)
+        let text =
+            crate::files::read_bounded(&plan.robot, crate::files::ROBOT_FILE_LIMIT, "a robot file")
+                .map_err(|e| robot_model::ModelError::Io {
+                    path: plan.robot.clone(),
+                    message: e.to_string(),
+                })?;
+        Robot::from_toml_str(&text)
     }
 }
 

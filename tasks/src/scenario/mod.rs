@@ -443,10 +443,12 @@ impl Scenario {
     /// Reads and validates a scenario file. A relative robot path is relative to the file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::files::read_bounded(path, crate::files::SCENARIO_FILE_LIMIT, "a scenario")
+                .map_err(|source| ScenarioError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
         Self::from_str_at(&text, &path.display().to_string(), path.parent())
     }
 
@@ -480,12 +482,14 @@ impl Scenario {
                 robot: p.display().to_string(),
                 source,
             };
-            let text = std::fs::read_to_string(&p).map_err(|e| {
-                robot_err(robot_model::ModelError::Io {
-                    path: p.display().to_string(),
-                    message: e.to_string(),
-                })
-            })?;
+            let text =
+                crate::files::read_bounded(&p, crate::files::ROBOT_FILE_LIMIT, "a robot file")
+                    .map_err(|e| {
+                        robot_err(robot_model::ModelError::Io {
+                            path: p.display().to_string(),
+                            message: e.to_string(),
+                        })
+                    })?;
             let robot = Robot::from_toml_str(&text).map_err(robot_err)?;
             (
                 robot,

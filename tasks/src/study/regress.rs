@@ -870,8 +870,8 @@ pub fn read_golden(path: impl AsRef<Path>) -> Result<Golden, GoldenFileError> {
         },
         message,
     };
-    let text =
-        std::fs::read_to_string(path).map_err(|e| err("", format!("cannot read it: {e}")))?;
+    let text = crate::files::read_bounded(path, crate::files::GOLDEN_FILE_LIMIT, "a golden file")
+        .map_err(|e| err("", format!("cannot read it: {e}")))?;
     let json =
         |e: serde_json::Error| err("", format!("line {}, column {}: {e}", e.line(), e.column()));
     let v: serde_json::Value = serde_json::from_str(&text).map_err(json)?;
