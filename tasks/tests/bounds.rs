@@ -337,3 +337,64 @@ fn two_plans_into_one_folder_at_once_both_succeed() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `ONE` with a final-posture cost term `expr`.
+fn with_term(expr: &str) -> String {
+    format!("{ONE}\n[[costs.final]]\nname = \"t1\"\nexpr = \"{expr}\"\n")
+}
+
+// Items 6, 7 and 11, through the CLI: an expression of 1,500 terms is planned and checked (it
+// overflowed the stack, exit 134); one nested 100,000 deep, a sum of 10^12 steps and range
+// ends beyond 64-bit integers are refused at load, naming the term, the column and the limit.
+#[test]
+fn expressions_are_bounded_in_plan_and_check_terms() {
+    let d = common::scratch("bounds", "expressions");
+    let long = d.join("long.toml");
+    let terms = vec!["sq(q(1) - q0(1))"; 1500].join(" + ");
+    std::fs::write(&long, with_term(&format!("({terms}) / 1500"))).unwrap();
+    for args in [
+        vec!["plan", s(&long), "--out", s(&d.join("out"))],
+        vec!["check-terms", s(&long)],
+    ] {
+        let o = run_within(&args, 300);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+    }
+    let cases = [
+        (
+            format!("{}q(1){}", "(".repeat(100_000), ")".repeat(100_000)),
+            "column 33: the expression is nested more than 32 levels deep",
+        ),
+        (
+            "sum(i = 1..1000000, sum(j = 1..1000000, q(1)))".to_string(),
+            "column 1: evaluating this takes more than 10000000 steps (2.0e12)",
+        ),
+        (
+            "sum(i = 999999999 * 999999999 * 999999999..1, q(1))".to_string(),
+            "column 9: this integer expression overflows 64-bit integers",
+        ),
+        (
+            "sum(i = -999999999 * 999999999 * 9 - 999999999 * 999999999 * 9..1, q(1))".to_string(),
+            "overflows 64-bit integers",
+        ),
+    ];
+    let bad = d.join("bad.toml");
+    for (expr, what) in cases {
+        std::fs::write(&bad, with_term(&expr)).unwrap();
+        for cmd in ["plan", "check-terms"] {
+            let e = refused(&run_within(
+                &[cmd, s(&bad), "--out", s(&d.join("out"))][..if cmd == "plan" { 4 } else { 2 }],
+                60,
+            ));
+            assert!(
+                e.starts_with(&format!(
+                    "error: {}: `costs.final[0].expr`: term `t1`, ",
+                    s(&bad)
+                )),
+                "{cmd}: {e}"
+            );
+            assert!(e.contains(what), "{cmd}: {what} in {e}");
+            assert!(!e.contains("solving"), "{e}");
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -162,7 +162,12 @@ enum K {
     Point(PRef, Option<Box<Node>>),
     Object(usize),
     Neg(Box<Node>),
+    /// `a ^ b` (the only operator kept as a binary node).
     Bin(Op, Box<Node>, Box<Node>),
+    /// A chain `a op1 b op2 c ...` of `+ - * /`, evaluated left to right as the left-deep tree
+    /// the parser makes (`(a op1 b) op2 c`), in a loop: a chain of any length is one level of
+    /// recursion (issue 25, item 6).
+    Chain(Box<Node>, Vec<(Op, Node)>),
     PowI(Box<Node>, i32),
     F1(F1, Box<Node>),
     Abs(Box<Node>, f64),
@@ -185,8 +190,38 @@ enum K {
 struct Node {
     col: usize,
     ty: Ty,
+    /// The levels of this node and below it (1 for a leaf).
+    depth: usize,
     k: K,
 }
+
+/// The children of a node.
+fn kids(k: &K) -> Vec<&Node> {
+    match k {
+        K::Cst(_) | K::NT | K::Dt | K::IVar(_) | K::Object(_) => vec![],
+        K::Joint(_, a, b) => std::iter::once(&**a).chain(b.as_deref()).collect(),
+        K::Point(_, t) => t.as_deref().into_iter().collect(),
+        K::Neg(a) | K::PowI(a, _) | K::F1(_, a) | K::Abs(a, _) | K::Diff { body: a, .. } => {
+            vec![a]
+        }
+        K::Bin(_, a, b) | K::Dist(a, b) | K::Dot(a, b) => vec![a, b],
+        K::Chain(a, rest) => std::iter::once(&**a)
+            .chain(rest.iter().map(|(_, r)| r))
+            .collect(),
+        K::Sum { over, body, .. } => match over {
+            Over::Range(a, b) => vec![a, b, body],
+            Over::Points(_) => vec![body],
+        },
+    }
+}
+
+/// The most steps one evaluation of an expression may take (issue 25, item 7): the nodes
+/// evaluated, each `sum` or `mean` counting its body once per index of its range (the range's
+/// largest extent over the enclosing indices), each difference (`vel`, `acc`, `jerk`) its body
+/// once per sample it reads; a row per sample counts once per sample. 8.4 million steps took
+/// 0.17 s in `f64` (the load's one evaluation, dev profile); the shipped term
+/// (`toy-vehicle-low-elbows.toml`) takes about 150 at N_T = 20 (7,000 at the largest N_T, 1000).
+pub const MAX_WORK: u64 = 10_000_000;
 
 /// What a term may name when it is checked: the problem kind, the parameters, the scene's
 /// objects, the number of samples and the duration.
@@ -227,7 +262,143 @@ fn e<T>(col: usize, m: impl Into<String>) -> Result<T, ExprError> {
 }
 
 fn node(col: usize, ty: Ty, k: K) -> Node {
-    Node { col, ty, k }
+    let depth = 1 + kids(&k).iter().map(|n| n.depth).max().unwrap_or(0);
+    Node { col, ty, depth, k }
+}
+
+/// The column's error when an integer overflows.
+fn overflow<T>(col: usize) -> Result<T, ExprError> {
+    e(
+        col,
+        "this integer expression overflows 64-bit integers (from -9223372036854775808 to \
+         9223372036854775807)",
+    )
+}
+
+/// Checked integer arithmetic (issue 25, item 11): `None` on an overflow.
+fn int_op(op: Op, a: i64, b: i64) -> Option<i64> {
+    match op {
+        Op::Add => a.checked_add(b),
+        Op::Sub => a.checked_sub(b),
+        Op::Mul => a.checked_mul(b),
+        Op::Div | Op::Pow => None,
+    }
+}
+
+/// The range of values an integer node can take, the indices bound by `sum` over their whole
+/// ranges (`iv`, by slot): the ends of a sum's range bound how many times its body runs.
+fn int_range(n: &Node, iv: &[Option<(i64, i64)>], n_t: i64) -> Result<(i64, i64), ExprError> {
+    Ok(match &n.k {
+        K::Cst(v) => (*v as i64, *v as i64),
+        K::NT => (n_t, n_t),
+        K::IVar(s) => match iv.get(*s).copied().flatten() {
+            Some(r) => r,
+            None => return internal(n.col),
+        },
+        K::Neg(a) => {
+            let (lo, hi) = int_range(a, iv, n_t)?;
+            match (hi.checked_neg(), lo.checked_neg()) {
+                (Some(l), Some(h)) => (l, h),
+                _ => return overflow(n.col),
+            }
+        }
+        K::Chain(a, rest) => {
+            let mut acc = int_range(a, iv, n_t)?;
+            for (op, r) in rest {
+                let b = int_range(r, iv, n_t)?;
+                acc = match op {
+                    Op::Add => match (acc.0.checked_add(b.0), acc.1.checked_add(b.1)) {
+                        (Some(l), Some(h)) => (l, h),
+                        _ => return overflow(n.col),
+                    },
+                    Op::Sub => match (acc.0.checked_sub(b.1), acc.1.checked_sub(b.0)) {
+                        (Some(l), Some(h)) => (l, h),
+                        _ => return overflow(n.col),
+                    },
+                    Op::Mul => {
+                        let p = [
+                            acc.0.checked_mul(b.0),
+                            acc.0.checked_mul(b.1),
+                            acc.1.checked_mul(b.0),
+                            acc.1.checked_mul(b.1),
+                        ];
+                        if p.iter().any(Option::is_none) {
+                            return overflow(n.col);
+                        }
+                        let p = p.map(|v| v.unwrap_or_default());
+                        (
+                            p.iter().copied().min().unwrap_or_default(),
+                            p.iter().copied().max().unwrap_or_default(),
+                        )
+                    }
+                    Op::Div | Op::Pow => return internal(n.col),
+                };
+            }
+            acc
+        }
+        _ => return internal(n.col),
+    })
+}
+
+/// The steps of one evaluation of `n` (see [`MAX_WORK`]), refused at the first node above the
+/// limit, at its column.
+fn work(n: &Node, iv: &mut Vec<Option<(i64, i64)>>, n_t: i64) -> Result<u64, ExprError> {
+    let w = match &n.k {
+        K::Sum {
+            slot,
+            over: Over::Range(a, b),
+            body,
+            ..
+        } => {
+            let (ra, rb) = (int_range(a, iv, n_t)?, int_range(b, iv, n_t)?);
+            let count = (i128::from(rb.1) - i128::from(ra.0) + 1).max(0);
+            let ends = work(a, iv, n_t)?.saturating_add(work(b, iv, n_t)?);
+            let saved = iv[*slot];
+            iv[*slot] = Some((ra.0, rb.1));
+            let body = work(body, iv, n_t);
+            iv[*slot] = saved;
+            u64::try_from(count)
+                .unwrap_or(u64::MAX)
+                .saturating_mul(body?)
+                .saturating_add(ends)
+        }
+        K::Sum {
+            over: Over::Points(ps),
+            body,
+            ..
+        } => (ps.len() as u64).saturating_mul(work(body, iv, n_t)?),
+        K::Diff { order, slot, body } => {
+            // The body is read at t - 1 .. t + 2.
+            let saved = iv[*slot];
+            iv[*slot] = saved.map(|(lo, hi)| (lo.saturating_sub(1), hi.saturating_add(2)));
+            let body = work(body, iv, n_t);
+            iv[*slot] = saved;
+            (u64::from(*order) + 1).saturating_mul(body?)
+        }
+        k => {
+            let mut w = 0u64;
+            for c in kids(k) {
+                w = w.saturating_add(work(c, iv, n_t)?);
+            }
+            w
+        }
+    }
+    .saturating_add(1);
+    if w > MAX_WORK {
+        return e(
+            n.col,
+            format!(
+                "evaluating this takes more than {MAX_WORK} steps ({}), the limit of an \
+                 expression: each `sum` and `mean` counts its body once per index of its range",
+                if w == u64::MAX {
+                    "beyond 1.8e19".to_string()
+                } else {
+                    format!("{w:.1e}", w = w as f64)
+                }
+            ),
+        );
+    }
+    Ok(w)
 }
 
 const TRAJ: &str = "needs the trajectory: it can only be used in a bounce posture problem \
@@ -306,7 +477,41 @@ impl Checker<'_> {
         self.slots - 1
     }
 
+    /// The checked node of `a`, refused deeper than [`parse::MAX_DEPTH`] levels (a chain of
+    /// `+ -` or `* /` is one level).
     fn check(&mut self, a: &Ast) -> Result<Node, ExprError> {
+        let n = self.check_inner(a)?;
+        if n.depth > parse::MAX_DEPTH {
+            return e(n.col, parse::too_deep());
+        }
+        Ok(n)
+    }
+
+    /// A chain of `+ - * /` (the parser's left-deep tree) as one node, its operands checked
+    /// left to right; its column is the first operand's, as the parser's tree's.
+    fn chain(&mut self, a: &Ast) -> Result<Node, ExprError> {
+        let mut rights: Vec<(Op, &Ast)> = Vec::new();
+        let mut at = a;
+        while let AstKind::Bin(op, l, r) = &at.kind {
+            if *op == Op::Pow {
+                break;
+            }
+            rights.push((*op, r));
+            at = l;
+        }
+        rights.reverse();
+        let first = self.check(at)?;
+        let mut ty = first.ty;
+        let mut rest = Vec::with_capacity(rights.len());
+        for (op, r) in rights {
+            let r = self.check(r)?;
+            ty = Self::bin_type(op, ty, r.ty, a.column)?;
+            rest.push((op, r));
+        }
+        Ok(node(a.column, ty, K::Chain(Box::new(first), rest)))
+    }
+
+    fn check_inner(&mut self, a: &Ast) -> Result<Node, ExprError> {
         let col = a.column;
         match &a.kind {
             AstKind::Num(v) => Ok(node(
@@ -326,10 +531,11 @@ impl Checker<'_> {
                     _ => node(col, x.ty, K::Neg(Box::new(x))),
                 })
             }
-            AstKind::Bin(op, l, r) => {
+            AstKind::Bin(Op::Pow, l, r) => {
                 let (l, r) = (self.check(l)?, self.check(r)?);
-                self.binary(*op, l, r, col)
+                self.power(l, r, col)
             }
+            AstKind::Bin(..) => self.chain(a),
             AstKind::Range(..) | AstKind::List(..) => e(
                 col,
                 "a range (`i = a..b`) or a list (`p in [...]`) can only be the first argument of sum or mean",
@@ -382,19 +588,22 @@ impl Checker<'_> {
         )
     }
 
-    fn binary(&mut self, op: Op, l: Node, r: Node, col: usize) -> Result<Node, ExprError> {
+    fn power(&mut self, l: Node, r: Node, col: usize) -> Result<Node, ExprError> {
         use Ty::*;
-        if op == Op::Pow {
-            self.want(&l, Num, "the base of `^` must be a number")?;
-            self.want(&r, Num, "the exponent of `^` must be a number")?;
-            if let K::Cst(v) = r.k {
-                if v.fract() == 0.0 && v.abs() <= 64.0 {
-                    return Ok(node(col, Num, K::PowI(Box::new(l), v as i32)));
-                }
+        self.want(&l, Num, "the base of `^` must be a number")?;
+        self.want(&r, Num, "the exponent of `^` must be a number")?;
+        if let K::Cst(v) = r.k {
+            if v.fract() == 0.0 && v.abs() <= 64.0 {
+                return Ok(node(col, Num, K::PowI(Box::new(l), v as i32)));
             }
-            return Ok(node(col, Num, K::Bin(op, Box::new(l), Box::new(r))));
         }
-        let ty = match (op, l.ty, r.ty) {
+        Ok(node(col, Num, K::Bin(Op::Pow, Box::new(l), Box::new(r))))
+    }
+
+    /// The type of `l op r` for `+ - * /`.
+    fn bin_type(op: Op, l: Ty, r: Ty, col: usize) -> Result<Ty, ExprError> {
+        use Ty::*;
+        Ok(match (op, l, r) {
             (Op::Add | Op::Sub | Op::Mul, Int, Int) => Int,
             (_, Int | Num, Int | Num) => Num,
             (Op::Add | Op::Sub, Vec, Vec) => Vec,
@@ -410,13 +619,11 @@ impl Checker<'_> {
                 return e(
                     col,
                     format!(
-                        "`{sym}` cannot combine {:?} and {:?} (points add, subtract and scale by numbers; use x(), dot(), norm())",
-                        l.ty, r.ty
+                        "`{sym}` cannot combine {l:?} and {r:?} (points add, subtract and scale by numbers; use x(), dot(), norm())"
                     ),
                 );
             }
-        };
-        Ok(node(col, ty, K::Bin(op, Box::new(l), Box::new(r))))
+        })
     }
 
     fn call(&mut self, f: &str, args: &[Ast], col: usize) -> Result<Node, ExprError> {
@@ -641,7 +848,7 @@ fn nonneg(n: &Node) -> bool {
         K::NT | K::Dt => true,
         K::PowI(a, k) => k % 2 == 0 || nonneg(a),
         K::Bin(Op::Pow, a, _) => nonneg(a),
-        K::Bin(Op::Add | Op::Mul | Op::Div, a, b) => nonneg(a) && nonneg(b),
+        K::Chain(a, rest) => nonneg(a) && rest.iter().all(|(op, r)| *op != Op::Sub && nonneg(r)),
         K::F1(F1::Sqrt | F1::Exp | F1::Sq | F1::Norm | F1::Norm2, _) => true,
         K::Abs(..) | K::Dist(..) => true,
         K::Sum { body, .. } => nonneg(body),
@@ -679,15 +886,7 @@ fn reads_slot(n: &Node, slot: usize) -> bool {
             }
             vec![body]
         }
-        K::Cst(_) | K::NT | K::Dt | K::Object(_) => vec![],
-        K::Joint(_, a, b) => std::iter::once(&**a).chain(b.as_deref()).collect(),
-        K::Point(_, t) => t.as_deref().into_iter().collect(),
-        K::Neg(a) | K::PowI(a, _) | K::F1(_, a) | K::Abs(a, _) => vec![a],
-        K::Bin(_, a, b) | K::Dist(a, b) | K::Dot(a, b) => vec![a, b],
-        K::Sum { over, body, .. } => match over {
-            Over::Range(a, b) => vec![a, b, body],
-            Over::Points(_) => vec![body],
-        },
+        k => kids(k),
     };
     kids.into_iter().any(|k| reads_slot(k, slot))
 }
@@ -705,17 +904,7 @@ fn uses_object_spheres(n: &Node) -> bool {
             }
             vec![body]
         }
-        K::Cst(_) | K::NT | K::Dt | K::IVar(_) | K::Object(_) => vec![],
-        K::Joint(_, a, b) => std::iter::once(&**a).chain(b.as_deref()).collect(),
-        K::Point(_, t) => t.as_deref().into_iter().collect(),
-        K::Neg(a) | K::PowI(a, _) | K::F1(_, a) | K::Abs(a, _) => vec![a],
-        K::Bin(_, a, b) | K::Dist(a, b) | K::Dot(a, b) => vec![a, b],
-        K::Sum {
-            over: Over::Range(a, b),
-            body,
-            ..
-        } => vec![a, b, body],
-        K::Diff { body, .. } => vec![body],
+        k => kids(k),
     };
     kids.into_iter().any(uses_object_spheres)
 }
@@ -757,12 +946,31 @@ impl ExprTerm {
                 "a cost term must be a number"
             },
         )?;
+        // The total work of one evaluation, bounded (issue 25, item 7), and every range's ends
+        // within 64-bit integers (item 11).
+        let per_sample = free_t && reads_slot(&root, FREE_T);
+        let n_t = i64::try_from(env.n_t).unwrap_or(i64::MAX);
+        let mut iv = vec![None; c.slots];
+        if free_t {
+            iv[FREE_T] = Some((1, n_t));
+        }
+        let w = work(&root, &mut iv, n_t)?;
+        if per_sample && w.saturating_mul(env.n_t as u64) > MAX_WORK {
+            return e(
+                root.col,
+                format!(
+                    "evaluating this row at every sample takes more than {MAX_WORK} steps \
+                     ({w} per sample, N_T = {} samples), the limit of an expression",
+                    env.n_t
+                ),
+            );
+        }
         Ok(Self {
             text: text.to_string(),
             kind: env.kind,
             origin: origin.to_string(),
             uses_objects_spheres: uses_object_spheres(&root),
-            per_sample: free_t && reads_slot(&root, FREE_T),
+            per_sample,
             root,
             slots: c.slots,
             objects: c.objects,
@@ -893,6 +1101,22 @@ fn internal<T>(col: usize) -> Result<T, ExprError> {
     e(col, "internal error: ill-typed expression")
 }
 
+/// `a op b` of two values (`None` for types the checker does not let through).
+fn combine<S: Scalar>(op: Op, a: V<S>, b: V<S>) -> Option<V<S>> {
+    Some(match (op, a, b) {
+        (Op::Add, V::N(a), V::N(b)) => V::N(a + b),
+        (Op::Sub, V::N(a), V::N(b)) => V::N(a - b),
+        (Op::Mul, V::N(a), V::N(b)) => V::N(a * b),
+        (Op::Div, V::N(a), V::N(b)) => V::N(a / b),
+        (Op::Pow, V::N(a), V::N(b)) => V::N(a.powd(b)),
+        (Op::Add, V::P(a), V::P(b)) => V::P([a[0] + b[0], a[1] + b[1], a[2] + b[2]]),
+        (Op::Sub, V::P(a), V::P(b)) => V::P([a[0] - b[0], a[1] - b[1], a[2] - b[2]]),
+        (Op::Mul, V::N(s), V::P(p)) | (Op::Mul, V::P(p), V::N(s)) => V::P(p.map(|v| v * s)),
+        (Op::Div, V::P(p), V::N(s)) => V::P(p.map(|v| v / s)),
+        _ => return None,
+    })
+}
+
 impl<'a, S: Scalar> Eval<'a, S> {
     fn new(c: &'a EvalCtx, x: &'a [S], slots: usize, strict: bool) -> Self {
         Self {
@@ -912,16 +1136,21 @@ impl<'a, S: Scalar> Eval<'a, S> {
                 Bind::Int(i) => i,
                 _ => return internal(n.col),
             },
-            K::Bin(op, a, b) => {
-                let (a, b) = (self.int(a)?, self.int(b)?);
-                match op {
-                    Op::Add => a.saturating_add(b),
-                    Op::Sub => a.saturating_sub(b),
-                    Op::Mul => a.saturating_mul(b),
-                    _ => return internal(n.col),
+            K::Chain(a, rest) => {
+                let mut acc = self.int(a)?;
+                for (op, r) in rest {
+                    let b = self.int(r)?;
+                    acc = match int_op(*op, acc, b) {
+                        Some(v) => v,
+                        None => return overflow(n.col),
+                    };
                 }
+                acc
             }
-            K::Neg(a) => -self.int(a)?,
+            K::Neg(a) => match self.int(a)?.checked_neg() {
+                Some(v) => v,
+                None => return overflow(n.col),
+            },
             _ => return internal(n.col),
         })
     }
@@ -1022,19 +1251,25 @@ impl<'a, S: Scalar> Eval<'a, S> {
     fn eval(&mut self, n: &Node) -> Result<V<S>, ExprError> {
         let v = self.eval_inner(n)?;
         if self.strict {
-            let bad = match &v {
-                V::N(s) => !s.value().is_finite(),
-                V::P(p) => p.iter().any(|s| !s.value().is_finite()),
-            };
-            if bad {
-                let shown = match &v {
-                    V::N(s) => format!("{}", s.value()),
-                    V::P(p) => format!("{:?}", p.map(|s| s.value())),
-                };
-                return e(n.col, format!("the value here is not finite ({shown})"));
-            }
+            self.finite(&v, n.col)?;
         }
         Ok(v)
+    }
+
+    /// An error at `col` unless `v` is finite.
+    fn finite(&self, v: &V<S>, col: usize) -> Result<(), ExprError> {
+        let bad = match v {
+            V::N(s) => !s.value().is_finite(),
+            V::P(p) => p.iter().any(|s| !s.value().is_finite()),
+        };
+        if bad {
+            let shown = match v {
+                V::N(s) => format!("{}", s.value()),
+                V::P(p) => format!("{:?}", p.map(|s| s.value())),
+            };
+            return e(col, format!("the value here is not finite ({shown})"));
+        }
+        Ok(())
     }
 
     fn eval_inner(&mut self, n: &Node) -> Result<V<S>, ExprError> {
@@ -1085,20 +1320,26 @@ impl<'a, S: Scalar> Eval<'a, S> {
             K::PowI(a, k) => V::N(self.num(a)?.powi(*k)),
             K::Bin(op, a, b) => {
                 let (a, b) = (self.eval(a)?, self.eval(b)?);
-                match (op, a, b) {
-                    (Op::Add, V::N(a), V::N(b)) => V::N(a + b),
-                    (Op::Sub, V::N(a), V::N(b)) => V::N(a - b),
-                    (Op::Mul, V::N(a), V::N(b)) => V::N(a * b),
-                    (Op::Div, V::N(a), V::N(b)) => V::N(a / b),
-                    (Op::Pow, V::N(a), V::N(b)) => V::N(a.powd(b)),
-                    (Op::Add, V::P(a), V::P(b)) => V::P([a[0] + b[0], a[1] + b[1], a[2] + b[2]]),
-                    (Op::Sub, V::P(a), V::P(b)) => V::P([a[0] - b[0], a[1] - b[1], a[2] - b[2]]),
-                    (Op::Mul, V::N(s), V::P(p)) | (Op::Mul, V::P(p), V::N(s)) => {
-                        V::P(p.map(|v| v * s))
-                    }
-                    (Op::Div, V::P(p), V::N(s)) => V::P(p.map(|v| v / s)),
-                    _ => return internal(n.col),
+                match combine(*op, a, b) {
+                    Some(v) => v,
+                    None => return internal(n.col),
                 }
+            }
+            K::Chain(a, rest) => {
+                // The parser's left-deep tree, in a loop; each partial result is checked as
+                // that tree's node was (they all start at the chain's column).
+                let mut acc = self.eval(a)?;
+                for (op, r) in rest {
+                    let b = self.eval(r)?;
+                    acc = match combine(*op, acc, b) {
+                        Some(v) => v,
+                        None => return internal(n.col),
+                    };
+                    if self.strict {
+                        self.finite(&acc, n.col)?;
+                    }
+                }
+                acc
             }
             K::F1(f, a) => match f {
                 F1::Sqrt => V::N(self.num(a)?.sqrt()),
@@ -1135,24 +1376,34 @@ impl<'a, S: Scalar> Eval<'a, S> {
                 body,
                 mean,
             } => {
-                let binds: Vec<Bind> = match over {
+                // The indices one by one: nothing is allocated per index.
+                let (ints, points) = match over {
                     Over::Range(a, b) => {
                         let (a, b) = (self.int(a)?, self.int(b)?);
-                        if b < a || b - a > 1_000_000 {
+                        if b.checked_sub(a)
+                            .is_none_or(|d| !(0..=1_000_000).contains(&d))
+                        {
                             return e(n.col, format!("the range {a}..{b} is empty or too long"));
                         }
-                        (a..=b).map(Bind::Int).collect()
+                        (Some(a..=b), &[][..])
                     }
-                    Over::Points(ps) => ps.iter().map(|&p| Bind::Point(p)).collect(),
+                    Over::Points(ps) => (None, &ps[..]),
                 };
-                let count = binds.len();
+                let binds = ints
+                    .into_iter()
+                    .flatten()
+                    .map(Bind::Int)
+                    .chain(points.iter().map(|&p| Bind::Point(p)));
                 let saved = self.env[*slot];
                 let mut s = S::cst(0.0);
+                let mut count = 0usize;
                 for b in binds {
                     self.env[*slot] = b;
-                    s += self.num(body)?;
+                    let v = self.num(body);
+                    self.env[*slot] = saved;
+                    s += v?;
+                    count += 1;
                 }
-                self.env[*slot] = saved;
                 V::N(if *mean { s / count as f64 } else { s })
             }
             K::Diff { order, slot, body } => {
@@ -1235,10 +1486,10 @@ mod tests {
     #[test]
     fn precedence_and_columns() {
         let a = parse("1 + 2 * x ^ 2").unwrap();
-        let AstKind::Bin(Op::Add, _, r) = a.kind else {
+        let AstKind::Bin(Op::Add, _, r) = &a.kind else {
             panic!("{a:?}")
         };
-        let AstKind::Bin(Op::Mul, _, p) = r.kind else {
+        let AstKind::Bin(Op::Mul, _, p) = &r.kind else {
             panic!()
         };
         assert_eq!(p.column, 9);
@@ -1252,5 +1503,100 @@ mod tests {
         assert_eq!(e.column, 3);
         let e = parse("q(1) q(2)").unwrap_err();
         assert_eq!(e.column, 6);
+    }
+
+    fn bounce(text: &str) -> Result<ExprTerm, ExprError> {
+        let parameters = BTreeMap::new();
+        let env = CheckEnv {
+            kind: ProblemKind::Bounce,
+            parameters: &parameters,
+            objects: &[],
+            n_t: 20,
+            td: 1.0,
+            tb: 0.5,
+        };
+        ExprTerm::new(text, "test", &env)
+    }
+
+    fn row(text: &str) -> Result<ExprTerm, ExprError> {
+        let parameters = BTreeMap::new();
+        let env = CheckEnv {
+            kind: ProblemKind::Bounce,
+            parameters: &parameters,
+            objects: &[],
+            n_t: 1000,
+            td: 1.0,
+            tb: 0.5,
+        };
+        ExprTerm::row(text, "test", &env)
+    }
+
+    // Issue 25, item 6: nesting is counted, not recursed into without bound.
+    #[test]
+    fn nesting_and_size_are_bounded() {
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        let e = parse(&deep).unwrap_err();
+        assert_eq!(e.column, 33, "{e}");
+        assert!(e.message.contains("nested more than 32 levels deep"), "{e}");
+        for deep in [
+            format!("{}q(1)", "-".repeat(100_000)),
+            format!("2{}", "^2".repeat(100_000)),
+            format!("{}q(1){}", "sqrt(".repeat(100_000), ")".repeat(100_000)),
+        ] {
+            let e = parse(&deep).unwrap_err();
+            assert!(e.message.contains("nested more than 32 levels deep"), "{e}");
+        }
+        // 32 levels parse and check; the checked tree counts its levels too.
+        let ok = format!("{}q(1){}", "sqrt(".repeat(30), ")".repeat(30));
+        assert!(bounce(&ok).is_ok());
+        let e = bounce(&format!("{}q(1){}", "sqrt(1 + ".repeat(20), ")".repeat(20))).unwrap_err();
+        assert!(e.message.contains("nested more than 32 levels deep"), "{e}");
+        // A chain of + is one level, however long.
+        let chain = vec!["q(1)"; 1500].join(" + ");
+        let t = bounce(&chain).unwrap();
+        assert_eq!(t.root.depth, 3, "{:?}", t.root.depth);
+        let e = parse(&vec!["q(1)"; 40_000].join(" + ")).unwrap_err();
+        assert!(e.message.contains("more than 100000 nodes"), "{e}");
+        let e = parse(&"()".repeat(300_000)).unwrap_err();
+        assert!(e.message.contains("more than 400000 tokens"), "{e}");
+        // The longest chain there can be is dropped without a recursion per term.
+        let longest = vec!["1"; 50_000].join(" + ");
+        let t = std::thread::Builder::new()
+            .stack_size(256 << 10)
+            .spawn(move || parse(&longest).is_ok())
+            .unwrap();
+        assert!(t.join().unwrap());
+    }
+
+    // Issue 25, items 7 and 11: the work of an expression and its integers are bounded.
+    #[test]
+    fn work_and_integers_are_bounded() {
+        let e = bounce("sum(i = 1..1000000, sum(j = 1..1000000, q(1)))").unwrap_err();
+        assert_eq!(e.column, 1);
+        assert!(e.message.contains("more than 10000000 steps"), "{e}");
+        assert!(e.message.contains("(2.0e12)"), "{e}");
+        // One range of a million passes; inner ranges that depend on the outer index count
+        // with their largest extent.
+        assert!(bounce("sum(i = 1..1000000, q(1))").is_ok());
+        assert!(bounce("sum(i = 1..7, sum(j = 1..i, q(j)))").is_ok());
+        let e = bounce("sum(i = 1..100000, sum(j = 1..i, q(1)))").unwrap_err();
+        assert!(e.message.contains("more than 10000000 steps"), "{e}");
+        // Nested differences read their bodies 4 times each.
+        let jerks = format!("sum(t, {}q(1, t){})", "jerk(".repeat(12), ", t)".repeat(12));
+        let e = bounce(&jerks).unwrap_err();
+        assert!(e.message.contains("more than 10000000 steps"), "{e}");
+        // A row per sample counts once per sample.
+        assert!(row("z(palm, t) + sum(i = 1..4000, q(1))").is_ok());
+        let e = row("z(palm, t) + sum(i = 1..90000, q(1))").unwrap_err();
+        assert!(e.message.contains("per sample, N_T = 1000 samples"), "{e}");
+        // Range ends beyond 64-bit integers: an error at their column, at load.
+        let e = bounce("sum(i = 999999999 * 999999999 * 999999999..1, q(1))").unwrap_err();
+        assert_eq!(e.column, 9, "{e}");
+        assert!(e.message.contains("overflows 64-bit integers"), "{e}");
+        let big = "999999999 * 999999999 * 9";
+        let e = bounce(&format!("sum(i = -{big}..{big}, q(1))")).unwrap_err();
+        assert!(e.message.contains("more than 10000000 steps"), "{e}");
+        let e = bounce(&format!("sum(i = -{big} - {big}..1, q(1))")).unwrap_err();
+        assert!(e.message.contains("overflows 64-bit integers"), "{e}");
     }
 }

@@ -12,6 +12,36 @@
 //!          | NAME 'in' '[' NAME (',' NAME)* ']' (a list of points: `p in [elbow, wrist]`)
 //!          | expr
 //! ```
+//!
+//! Bounded (issue 25, item 6): the parser keeps an explicit count of its nesting (each pair of
+//! parentheses, call, `-` and `^` is a level) and of the nodes it has made, and refuses an
+//! expression nested more than [`MAX_DEPTH`] deep or of more than [`MAX_NODES`] nodes before
+//! its own recursion or the tree can grow further: no input overflows the stack.
+
+/// The deepest nesting of an expression: each pair of parentheses, function call, `-`, `^`
+/// and chain of `+ -` or `* /` is a level (checked again on the checked tree, `expr.rs`). The
+/// evaluator recurses once per level: with the Hessian's hyper-dual numbers a level takes about
+/// 18 kB of stack in the dev profile (a chain of 110 nested levels overflowed a thread's 2 MiB),
+/// so 32 levels use at most some 600 kB. The shipped expression (`toy-vehicle-low-elbows.toml`)
+/// nests 5 deep.
+pub const MAX_DEPTH: usize = 32;
+
+/// The most nodes (numbers, names, operators, calls, ranges) of one expression: `sq(q(1) -
+/// q0(1)) + ...` is 8 nodes a term, so a chain of 12,000 such terms stays within it; write
+/// longer sums with `sum`. The parsed and the checked trees take some 20 MB at most.
+pub const MAX_NODES: usize = 100_000;
+
+/// The most tokens (numbers, names, symbols) of one expression, so that lexing a long text
+/// stops early: four per node allows every node its parentheses and commas.
+pub const MAX_TOKENS: usize = 4 * MAX_NODES;
+
+/// The message of an expression nested too deep.
+pub fn too_deep() -> String {
+    format!(
+        "the expression is nested more than {MAX_DEPTH} levels deep, the limit of an expression \
+         (each pair of parentheses, function call, `-`, `^` and chain of `+ -` or `* /` is a level)"
+    )
+}
 
 /// A parse or check error: the column (1-based, in characters) and what is wrong.
 #[derive(Clone, Debug, PartialEq)]
@@ -59,6 +89,31 @@ pub struct Ast {
     pub kind: AstKind,
 }
 
+/// A chain of `a + b + c ...` is a left-deep tree, as deep as it is long: it is dropped in a
+/// loop, not by the recursion of the fields' own drops (issue 25, item 6).
+impl Drop for Ast {
+    fn drop(&mut self) {
+        let mut stack = Vec::new();
+        take_children(&mut self.kind, &mut stack);
+        while let Some(mut a) = stack.pop() {
+            take_children(&mut a.kind, &mut stack);
+        }
+    }
+}
+
+/// Moves the children of `k` onto `out`, leaving `k` a leaf.
+fn take_children(k: &mut AstKind, out: &mut Vec<Ast>) {
+    match std::mem::replace(k, AstKind::Num(0.0)) {
+        AstKind::Neg(a) => out.push(*a),
+        AstKind::Bin(_, a, b) | AstKind::Range(_, a, b) => {
+            out.push(*a);
+            out.push(*b);
+        }
+        AstKind::Call(_, args) => out.extend(args),
+        AstKind::Num(_) | AstKind::Name(_) | AstKind::List(..) => {}
+    }
+}
+
 /// The kinds of [`Ast`] nodes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AstKind {
@@ -93,6 +148,15 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
     while i < chars.len() {
         let c = chars[i];
         let col = i + 1;
+        if out.len() >= MAX_TOKENS {
+            return err(
+                col,
+                format!(
+                    "the expression has more than {MAX_TOKENS} tokens (numbers, names, symbols), \
+                     the limit of an expression; write long sums with `sum`"
+                ),
+            );
+        }
         if c.is_whitespace() {
             i += 1;
         } else if c.is_ascii_digit()
@@ -164,6 +228,10 @@ fn lex(text: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
 struct Parser {
     toks: Vec<(Tok, usize)>,
     pos: usize,
+    /// The nesting now (explicit, so that the recursion is bounded by [`MAX_DEPTH`]).
+    depth: usize,
+    /// The nodes made so far.
+    nodes: usize,
 }
 
 fn describe(t: &Tok) -> String {
@@ -204,18 +272,52 @@ impl Parser {
         }
     }
 
-    fn expr(&mut self) -> Result<Ast, ExprError> {
-        let mut a = self.term()?;
-        while self.is("+") || self.is("-") {
-            let op = if self.is("+") { Op::Add } else { Op::Sub };
-            self.next();
-            let b = self.term()?;
-            a = Ast {
-                column: a.column,
-                kind: AstKind::Bin(op, Box::new(a), Box::new(b)),
-            };
+    /// A new node, counted against [`MAX_NODES`].
+    fn node(&mut self, column: usize, kind: AstKind) -> Result<Ast, ExprError> {
+        self.count(column)?;
+        Ok(Ast { column, kind })
+    }
+
+    /// Counts one node (at `column`) against [`MAX_NODES`].
+    fn count(&mut self, column: usize) -> Result<(), ExprError> {
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return err(
+                column,
+                format!(
+                    "the expression has more than {MAX_NODES} nodes (numbers, names, operators, \
+                     calls), the limit of an expression; write long sums with `sum`"
+                ),
+            );
         }
-        Ok(a)
+        Ok(())
+    }
+
+    /// Runs `f` one level deeper, refused past [`MAX_DEPTH`].
+    fn nested<T>(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> Result<T, ExprError>,
+    ) -> Result<T, ExprError> {
+        if self.depth >= MAX_DEPTH {
+            return err(self.col(), too_deep());
+        }
+        self.depth += 1;
+        let r = f(self);
+        self.depth -= 1;
+        r
+    }
+
+    fn expr(&mut self) -> Result<Ast, ExprError> {
+        self.nested(|p| {
+            let mut a = p.term()?;
+            while p.is("+") || p.is("-") {
+                let op = if p.is("+") { Op::Add } else { Op::Sub };
+                p.next();
+                let b = p.term()?;
+                a = p.node(a.column, AstKind::Bin(op, Box::new(a), Box::new(b)))?;
+            }
+            Ok(a)
+        })
     }
 
     fn term(&mut self) -> Result<Ast, ExprError> {
@@ -224,10 +326,7 @@ impl Parser {
             let op = if self.is("*") { Op::Mul } else { Op::Div };
             self.next();
             let b = self.unary()?;
-            a = Ast {
-                column: a.column,
-                kind: AstKind::Bin(op, Box::new(a), Box::new(b)),
-            };
+            a = self.node(a.column, AstKind::Bin(op, Box::new(a), Box::new(b)))?;
         }
         Ok(a)
     }
@@ -236,20 +335,14 @@ impl Parser {
         if self.is("-") {
             let column = self.col();
             self.next();
-            let a = self.unary()?;
-            return Ok(Ast {
-                column,
-                kind: AstKind::Neg(Box::new(a)),
-            });
+            let a = self.nested(|p| p.unary())?;
+            return self.node(column, AstKind::Neg(Box::new(a)));
         }
         let a = self.atom()?;
         if self.is("^") {
             self.next();
-            let b = self.unary()?;
-            return Ok(Ast {
-                column: a.column,
-                kind: AstKind::Bin(Op::Pow, Box::new(a), Box::new(b)),
-            });
+            let b = self.nested(|p| p.unary())?;
+            return self.node(a.column, AstKind::Bin(Op::Pow, Box::new(a), Box::new(b)));
         }
         Ok(a)
     }
@@ -257,10 +350,7 @@ impl Parser {
     fn atom(&mut self) -> Result<Ast, ExprError> {
         let (t, column) = self.next();
         match t {
-            Tok::Num(v) => Ok(Ast {
-                column,
-                kind: AstKind::Num(v),
-            }),
+            Tok::Num(v) => self.node(column, AstKind::Num(v)),
             Tok::Name(n) => {
                 if self.is("(") {
                     self.next();
@@ -276,15 +366,9 @@ impl Parser {
                         }
                     }
                     self.expect(")")?;
-                    Ok(Ast {
-                        column,
-                        kind: AstKind::Call(n, args),
-                    })
+                    self.node(column, AstKind::Call(n, args))
                 } else {
-                    Ok(Ast {
-                        column,
-                        kind: AstKind::Name(n),
-                    })
+                    self.node(column, AstKind::Name(n))
                 }
             }
             Tok::Sym("(") => {
@@ -306,10 +390,7 @@ impl Parser {
                 let a = self.expr()?;
                 self.expect("..")?;
                 let b = self.expr()?;
-                return Ok(Ast {
-                    column,
-                    kind: AstKind::Range(n, Box::new(a), Box::new(b)),
-                });
+                return self.node(column, AstKind::Range(n, Box::new(a), Box::new(b)));
             }
             if matches!(after, Tok::Name(k) if k == "in") {
                 self.next();
@@ -318,7 +399,10 @@ impl Parser {
                 let mut items = Vec::new();
                 loop {
                     match self.next() {
-                        (Tok::Name(p), c) => items.push((p, c)),
+                        (Tok::Name(p), c) => {
+                            self.count(c)?;
+                            items.push((p, c));
+                        }
                         (t, c) => {
                             return err(c, format!("expected a point, found {}", describe(&t)))
                         }
@@ -330,10 +414,7 @@ impl Parser {
                     }
                 }
                 self.expect("]")?;
-                return Ok(Ast {
-                    column,
-                    kind: AstKind::List(n, items),
-                });
+                return self.node(column, AstKind::List(n, items));
             }
         }
         self.expr()
@@ -343,7 +424,12 @@ impl Parser {
 /// Parses an expression.
 pub fn parse(text: &str) -> Result<Ast, ExprError> {
     let toks = lex(text)?;
-    let mut p = Parser { toks, pos: 0 };
+    let mut p = Parser {
+        toks,
+        pos: 0,
+        depth: 0,
+        nodes: 0,
+    };
     if matches!(p.peek(), Tok::End) {
         return err(1, "the expression is empty");
     }
