@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-use nlp_core::{EvalError, EvalStats, Multipliers, PointReport, Problem};
+use nlp_core::{EstimateError, EvalError, EvalStats, Multipliers, PointReport, Problem};
 
 use crate::Status;
 
@@ -80,6 +80,8 @@ pub(crate) struct RawOutcome {
 pub(crate) struct SolveClock {
     started: Instant,
     stats: EvalStats,
+    /// The solve's time limit, which covers the model's recheck too (issue 25, item 12).
+    limit: Option<Duration>,
 }
 
 impl SolveClock {
@@ -88,7 +90,20 @@ impl SolveClock {
         SolveClock {
             started: Instant::now(),
             stats: p.eval_stats(),
+            limit: None,
         }
+    }
+
+    /// With the solve's time limit in seconds: the recheck's multiplier estimate stops there
+    /// ([`Status::MaxTime`]).
+    pub fn with_limit(mut self, seconds: f64) -> Self {
+        self.limit = Duration::try_from_secs_f64(seconds).ok();
+        self
+    }
+
+    /// When the time limit ends, if there is one.
+    pub fn deadline(&self) -> Option<Instant> {
+        self.limit.and_then(|l| self.started.checked_add(l))
     }
 }
 
@@ -120,7 +135,7 @@ pub(crate) fn finish(
             .sum(),
     )
     .min(time_total);
-    let (status, report) = recheck(p, &raw, feasibility_tol);
+    let (status, report) = recheck(p, &raw, feasibility_tol, clock.deadline());
     SolveResult {
         solver: solver.to_string(),
         status,
@@ -143,17 +158,32 @@ pub(crate) fn finish(
 /// [`Status::NotVerified`].
 pub const VERIFY_KKT_TOL: f64 = 1e-6;
 
-/// The model's report at the raw outcome's point and the final status (see [`finish`]).
+/// The model's report at the raw outcome's point and the final status (see [`finish`]). The
+/// multiplier estimate of a success without multipliers stops at `deadline` (the solve's time
+/// limit, issue 25): [`Status::MaxTime`]; an estimate that is not finite leaves the success
+/// [`Status::NotVerified`].
 pub(crate) fn recheck(
     p: &Problem,
     raw: &RawOutcome,
     feasibility_tol: f64,
+    deadline: Option<Instant>,
 ) -> (Status, Option<PointReport>) {
     // A success without multipliers is checked with the model's own estimate of them.
     let estimated = match (&raw.multipliers, raw.status.is_success()) {
-        (None, true) => match p.estimate_multipliers(&raw.x) {
+        (None, true) => match p.estimate_multipliers_until(&raw.x, deadline) {
             Ok(m) => Some(m),
-            Err(error) => return (eval_status(error), None),
+            Err(EstimateError::Eval(error)) => return (eval_status(error), None),
+            Err(EstimateError::Deadline) => return (Status::MaxTime, p.report(&raw.x, None).ok()),
+            Err(e @ EstimateError::NotFinite(_)) => {
+                return (
+                    Status::NotVerified {
+                        kkt_residual: f64::NAN,
+                        tolerance: VERIFY_KKT_TOL,
+                        worst_variable: format!("none: {e}"),
+                    },
+                    p.report(&raw.x, None).ok(),
+                )
+            }
         },
         _ => None,
     };
@@ -294,6 +324,30 @@ mod tests {
             iterations: None,
             eval_error,
         }
+    }
+
+    // Issue 25, item 12: the solve's time limit covers the recheck's multiplier estimate.
+    #[test]
+    fn the_time_limit_covers_the_multiplier_estimate() {
+        let p = tiny();
+        let within = SolveClock::start(&p).with_limit(300.0);
+        assert_eq!(
+            finish(
+                "test",
+                &p,
+                within,
+                outcome(Status::Optimal, 0.5, None),
+                1e-6
+            )
+            .status,
+            Status::Optimal
+        );
+        let spent = SolveClock::start(&p).with_limit(1e-9);
+        std::thread::sleep(Duration::from_millis(2));
+        assert_eq!(
+            finish("test", &p, spent, outcome(Status::Optimal, 0.5, None), 1e-6).status,
+            Status::MaxTime
+        );
     }
 
     #[test]

@@ -240,7 +240,7 @@ fn finish(
             _ => None,
         },
     };
-    let (status, report) = recheck(p, &raw, tol);
+    let (status, report) = recheck(p, &raw, tol, None);
     let time_total = started.elapsed();
     // The whole problem's evaluations since the start, and the working sets' own.
     let evals = p.eval_stats().since(&stats0).plus(&inner);

@@ -70,7 +70,7 @@ pub use block::Block;
 pub use error::{EvalError, ModelError};
 pub use index::{Dim, IndexRange, IndexSet};
 pub use model::{Class, FamilyBuilder, GroupBuilder, Model, TermBuilder, VarsBuilder};
-pub use multipliers::CANDIDATE_SLACK;
+pub use multipliers::{EstimateError, CANDIDATE_SLACK, REGULARISATION};
 pub use problem::{FamilyInfo, Problem};
 pub use report::{
     FamilyCheck, FamilyStats, FamilyViolation, KktReport, Multipliers, PointReport, Statistics,

@@ -290,7 +290,8 @@ pub(super) fn solve(
     let n_ineq = c_uint::try_from(ineq.len()).map_err(|_| too_large("inequalities", ineq.len()))?;
     let n_eq = c_uint::try_from(eq.len()).map_err(|_| too_large("equalities", eq.len()))?;
 
-    let clock = SolveClock::start(p);
+    // The time limit covers the model's recheck too (issue 25, item 12).
+    let clock = SolveClock::start(p).with_limit(s.maxtime);
     let clock_start = Instant::now();
     let (lb, ub) = (p.x_lower().to_vec(), p.x_upper().to_vec());
     let mut x: Vec<f64> = start

@@ -198,3 +198,61 @@ pub fn hs073() -> Result<HsProblem, ModelError> {
         hs_source!("73"),
     ))
 }
+
+block!(
+    /// `3 x1 + 1e-6 x1^3 + 2 x2 + (2e-6 / 3) x2^3`.
+    Hs74Obj(x, o) {
+        o[0] = x[0] * 3.0 + x[0].powi(3) * 1e-6 + x[1] * 2.0 + x[1].powi(3) * (2e-6 / 3.0);
+    }
+);
+block!(
+    /// `x4 - x3 + 0.55`, `x3 - x4 + 0.55`.
+    Hs74Lin(x, o) {
+        o[0] = x[3] - x[2] + 0.55;
+        o[1] = x[2] - x[3] + 0.55;
+    }
+);
+block!(
+    /// `1000 sin(-x3 - 0.25) + 1000 sin(-x4 - 0.25) + 894.8 - x1`,
+    /// `1000 sin(x3 - 0.25) + 1000 sin(x3 - x4 - 0.25) + 894.8 - x2`,
+    /// `1000 sin(x4 - 0.25) + 1000 sin(x4 - x3 - 0.25) + 1294.8`.
+    Hs74Con(x, o) {
+        let s = |v: S| v.sin() * 1000.0;
+        o[0] = s(-x[2] - 0.25) + s(-x[3] - 0.25) + 894.8 - x[0];
+        o[1] = s(x[2] - 0.25) + s(x[2] - x[3] - 0.25) + 894.8 - x[1];
+        o[2] = s(x[3] - 0.25) + s(x[3] - x[2] - 0.25) + 1294.8;
+    }
+);
+
+/// HS74: `min 3 x1 + 1e-6 x1^3 + 2 x2 + (2e-6 / 3) x2^3` s.t. `x4 - x3 + 0.55 >= 0`,
+/// `x3 - x4 + 0.55 >= 0`, three equalities of sines (above), `0 <= x1, x2 <= 1200`,
+/// `-0.55 <= x3, x4 <= 0.55`; start (0, 0, 0, 0); `f* = 5126.4981` at
+/// (679.9453, 1026.067, 0.1188764, -0.3962336). NLopt's SLSQP on it hung in the model's
+/// multiplier estimate before issue 25 (item 12).
+///
+/// Source: Hock & Schittkowski (1981), problem 74; digits from Schittkowski (2009).
+pub fn hs074() -> Result<HsProblem, ModelError> {
+    let (mut m, x) = model(
+        "hs074",
+        &[0.0, 0.0, -0.55, -0.55],
+        &[1200.0, 1200.0, 0.55, 0.55],
+        &[0.0; 4],
+        Hs74Obj,
+        Class::Nonlinear,
+    )?;
+    family(&mut m, &x, "lin", Hs74Lin, Class::Linear, &[GE, GE])?;
+    family(
+        &mut m,
+        &x,
+        "sines",
+        Hs74Con,
+        Class::Nonlinear,
+        &[EQ, EQ, EQ],
+    )?;
+    let xs = [679.9453, 1026.067, 0.1188764, -0.3962336];
+    let mut p = problem("hs074", MX, m, 5126.4981, Some(&xs), hs_source!("74"));
+    // The sines are scaled by 1000: the printed 7 digits of x3 and x4 leave the equalities
+    // violated by 2.5e-4.
+    p.published_x_violation = 1e-3;
+    Ok(p)
+}

@@ -151,6 +151,7 @@ pub const CATALOGUE: &[(&str, Builder)] = &[
     ("hs032", mixed::hs032),
     ("hs071", mixed::hs071),
     ("hs073", mixed::hs073),
+    ("hs074", mixed::hs074),
 ];
 
 /// The builder of problem `name`, if the catalogue has it.

@@ -68,5 +68,5 @@ hs_suite!(
     hs021, hs024, hs035, hs036, hs037, hs044, hs076, // linear inequalities
     hs010, hs011, hs012, hs015, hs018, hs022, hs023, hs029, hs034, hs043, hs065, hs100, hs108,
     hs116, // nonlinear inequalities
-    hs014, hs032, hs071, hs073, // equalities and inequalities
+    hs014, hs032, hs071, hs073, hs074, // equalities and inequalities
 );

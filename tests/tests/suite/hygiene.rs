@@ -424,3 +424,38 @@ fn a_saddle_point_found_without_multipliers_is_not_a_minimum() {
         .to_string()
         .starts_with("first-order point, not a local minimum"));
 }
+
+/// Issue 25, item 12: SLSQP on HS74 (three equalities of sines) hung after NLopt had returned,
+/// in the model's multiplier estimate (a dependent column gave a step of 0/0, ignored, in a
+/// loop without a bound). It returns at once now, verified at the published optimum, with the
+/// defaults and with the suite's settings; a solve that did not return within a minute fails
+/// the test instead of hanging it.
+#[test]
+fn slsqp_on_hs74_returns_verified_at_the_optimum() {
+    for settings in ["defaults", "suite"] {
+        let (hs, p) = compile("hs074");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let solver = if settings == "defaults" {
+                default_solver("slsqp")
+            } else {
+                nlp_tests::run::suite_solver("slsqp").expect("slsqp")
+            };
+            let _ = tx.send(solver.solve(&p, &Start::of(&p), &mut NoObserver));
+        });
+        let started = Instant::now();
+        let r = rx
+            .recv_timeout(Duration::from_secs(60))
+            .unwrap_or_else(|_| panic!("{settings}: no result after 60 s"))
+            .expect("solves");
+        assert!(started.elapsed() < Duration::from_secs(60));
+        assert_eq!(r.status, Status::Optimal, "{settings}: {}", r.status);
+        let ferr = f_error(r.objective(), hs.published_optimum_f);
+        assert!(ferr <= F_TOL, "{settings}: f = {}", r.objective());
+        let kkt = r.kkt_residual().expect("estimated multipliers");
+        assert!(
+            kkt <= backends::VERIFY_KKT_TOL,
+            "{settings}: KKT residual {kkt:.3e}"
+        );
+    }
+}
