@@ -16,7 +16,7 @@
 //! | [`verify`] | `check`: a plan judged against the scenario's semantics and the robot | files, plan, motion, scenario |
 //! | [`planner`] | movement kinds, their problems, the pipeline that solves them | files, plan, motion, terms, scenario, error |
 //! | [`report`] | the table's neighbours: human-likeness, plots, the 3D view (from the verifier's measurements) | files, plan, motion, verify |
-//! | [`study`] | what runs the planner many times: compare, regress, check-terms | all of the above |
+//! | [`study`] | what runs the planner many times: compare, regress, check-terms, the robustness benchmark | all of the above |
 //!
 //! The `bimanual` CLI (`src/bin`) sits on top.
 

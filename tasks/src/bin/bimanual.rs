@@ -160,6 +160,29 @@ enum Command {
         /// The scenario file (TOML).
         scenario: PathBuf,
     },
+    /// The robustness benchmark (issue 24): variants of the shipped scenarios (objects moved,
+    /// the hand-over point moved, an extra object, td or n_t changed), each planned with
+    /// `bimanual plan` under a time limit; success per family, failures per category, times.
+    Robustness {
+        /// How many variants (the families taken in turn).
+        #[arg(long)]
+        variants: usize,
+        /// The seed of the generator.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder: variants/, runs/, robustness.json, robustness.csv.
+        #[arg(long)]
+        out: PathBuf,
+        /// Time limit of one plan (s); a plan over it is killed.
+        #[arg(long, default_value_t = 180.0)]
+        timeout: f64,
+        /// Plans run at once.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Only this family: toy-vehicle, toy-vehicle-both or toy-vehicle-base.
+        #[arg(long)]
+        only: Option<String>,
+    },
     /// List the solver backends and whether this build has them.
     Solvers,
 }
@@ -363,6 +386,14 @@ fn run(cli: Cli) -> Result<()> {
             profile.as_deref(),
         ),
         Command::Check { plan } => check_cmd(&plan),
+        Command::Robustness {
+            variants,
+            seed,
+            out,
+            timeout,
+            jobs,
+            only,
+        } => robustness_cmd(variants, seed, out, timeout, jobs, only),
         Command::CheckTerms { scenario } => check_terms_cmd(&scenario),
         Command::View {
             plan,
@@ -855,5 +886,41 @@ fn check_cmd(path: &std::path::Path) -> Result<()> {
         anyhow::bail!("the plan fails {} check(s)", report.violations.len());
     }
     println!("plan {} passes every check", path.display());
+    Ok(())
+}
+
+fn robustness_cmd(
+    variants: usize,
+    seed: u64,
+    out: PathBuf,
+    timeout: f64,
+    jobs: usize,
+    only: Option<String>,
+) -> Result<()> {
+    use tasks::study::robustness::{record_line, run, summary_lines, Options};
+    if !(timeout.is_finite() && timeout > 0.0) {
+        anyhow::bail!("--timeout: is {timeout} s, expected more than 0 s");
+    }
+    let exe = std::env::current_exe().context("cannot find the bimanual program itself")?;
+    let opts = Options {
+        variants,
+        seed,
+        out,
+        timeout: std::time::Duration::from_secs_f64(timeout),
+        jobs,
+        only,
+        command: vec![exe.into_os_string(), "plan".into()],
+    };
+    let mut done = 0;
+    let report = run(&opts, &mut |r| {
+        done += 1;
+        println!("[{done}/{variants}] {}", record_line(r));
+    })?;
+    println!();
+    for l in summary_lines(&report.summary) {
+        println!("{l}");
+    }
+    println!("wrote {}", opts.out.join("robustness.json").display());
+    println!("wrote {}", opts.out.join("robustness.csv").display());
     Ok(())
 }
