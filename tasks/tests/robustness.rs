@@ -264,11 +264,14 @@ fn categorise_on_prepared_outputs_not_the_planner() {
     let o = categorise(
         Exit::Code(1),
         &fc,
-        "movement 1: FAIL clearance ...\n",
+        "PASSED and FAILED as words\nFAILED: 2 violation(s)\n  movement 2 at t = 0.5000 s: Collision: right.palm in torso by 1.5 mm (3 samples)\n  movement 3 ...\n",
         "error: the plan fails its check",
     );
     assert_eq!(o.category, Category::FailsCheck);
-    assert!(o.detail.unwrap().contains("FAIL"));
+    assert_eq!(
+        o.detail.unwrap(),
+        "FAILED: 2 violation(s); first: movement 2 at t = 0.5000 s: Collision: right.palm in torso by 1.5 mm (3 samples)"
+    );
     // Exit 1 with nothing written: the scenario was refused before solving.
     let o = categorise(
         Exit::Code(1),

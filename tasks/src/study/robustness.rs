@@ -751,10 +751,12 @@ pub fn categorise(exit: Exit, run_dir: &Path, stdout: &str, stderr: &str) -> Out
                     }
                 } else {
                     out.category = Category::FailsCheck;
-                    let first = stdout
-                        .lines()
-                        .find(|l| l.contains("FAIL") || l.contains("fail"))
-                        .map(|l| l.trim().to_string());
+                    // The check's report: `FAILED: N violation(s)`, then one line each.
+                    let mut lines = stdout.lines().skip_while(|l| !l.starts_with("FAILED:"));
+                    let first = lines.next().map(|head| match lines.next() {
+                        Some(v) => format!("{head}; first: {}", v.trim()),
+                        None => head.to_string(),
+                    });
                     out.detail = first.or(error_line);
                 }
             }
