@@ -155,6 +155,17 @@ fn variants_validate_do_not_overlap_and_stay_within_the_bounds() {
                 );
             }
         }
+        let torso = robot_model::convex::TorsoSection(&sc.robot.torso);
+        for o in &sc.objects {
+            let s = o.shape.prepared();
+            let c = robot_model::convex::clearance(&robot_model::convex::Shadow(&s), &torso);
+            assert!(
+                c.clearance >= MIN_GAP_MM - 1e-6,
+                "{}: {} by the torso",
+                v.name,
+                o.name
+            );
+        }
         // Movements: the same, but `to`.
         assert_eq!(sc.movements.len(), orig.movements.len());
         for (m, o) in sc.movements.iter().zip(&orig.movements) {

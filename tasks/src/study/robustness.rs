@@ -14,7 +14,7 @@
 
 use crate::plan::Plan;
 use crate::scenario::Scenario;
-use robot_model::convex::clearance;
+use robot_model::convex::{clearance, Shadow, TorsoSection};
 use serde::{Deserialize, Serialize};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -168,7 +168,8 @@ pub fn touching_groups(sc: &Scenario) -> Vec<usize> {
 
 /// Why a scene is not one a user would have written: two objects apart in the shipped scene
 /// (different `groups`, by name) closer than [`MIN_GAP_MM`], or an object carried to a
-/// movement's `to` closer than that to another object (but its support) or to the table.
+/// movement's `to` closer than that to another object (but its support), to the table or to
+/// the torso; an object closer than that to the torso.
 /// `None` when none is.
 pub fn scene_problem(sc: &Scenario, groups: &[(String, usize)]) -> Option<String> {
     let group_of = |name: &str| groups.iter().find(|g| g.0 == name).map(|g| g.1);
@@ -189,6 +190,15 @@ pub fn scene_problem(sc: &Scenario, groups: &[(String, usize)]) -> Option<String
             }
         }
     }
+    // The torso, as `check` measures a held object against it: the xy-distance between the
+    // solid's shadow and the torso's ellipse.
+    let torso = TorsoSection(&sc.robot.torso);
+    for (o, s) in sc.objects.iter().zip(&solids) {
+        let c = clearance(&Shadow(s), &torso).clearance;
+        if c < MIN_GAP_MM {
+            return Some(format!("object `{}` {c:.1} mm from the torso", o.name));
+        }
+    }
     for (k, (object, to, support)) in placements(sc).into_iter().enumerate() {
         let Some(o) = sc.objects.iter().find(|o| o.name == object) else {
             continue;
@@ -204,6 +214,12 @@ pub fn scene_problem(sc: &Scenario, groups: &[(String, usize)]) -> Option<String
                     low - sc.robot.table_height
                 ));
             }
+        }
+        let c = clearance(&Shadow(&at), &torso).clearance;
+        if c < MIN_GAP_MM {
+            return Some(format!(
+                "`{object}` carried to its `to` is {c:.1} mm from the torso"
+            ));
         }
         for (p, other) in sc.objects.iter().enumerate() {
             if other.name == object || Some(&other.name) == support.as_ref() {
