@@ -2,7 +2,6 @@
 //! centre ends at `to`; each hand keeps its grip, and the object's pose as each hand holds it
 //! agrees at every sample (`held_together`, [`HeldTogetherRows`]).
 
-use super::Kind;
 use crate::motion::kin::ArmKin;
 use crate::plan::MovementOut;
 use crate::planner::both::{add_synchrony, HeldTogetherRows};
@@ -14,16 +13,7 @@ use nlp_core::{IndexSet, Model, Vars};
 use robot_model::Arm;
 use std::sync::Arc;
 
-const NAME: &str = "transport";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: true,
-        accepts: |mv| matches!(mv.kind, MovementKind::Transport { .. }),
-        plan,
-    }
-}
+both_arms_kind!("transport", MovementKind::Transport { .. }, plan);
 
 fn plan(
     p: &mut Planner<'_>,

@@ -4,7 +4,6 @@
 //! against the object in the giver's hand (`target_clearance`) and the hands' synchrony.
 //! Afterwards both hands hold it.
 
-use super::Kind;
 use crate::motion::kin::ArmKin;
 use crate::plan::MovementOut;
 use crate::planner::both::{add_synchrony, HeldTargetRows};
@@ -16,16 +15,7 @@ use nlp_core::{IndexSet, Model, Vars};
 use robot_model::{Arm, N_SPHERES};
 use std::sync::Arc;
 
-const NAME: &str = "hand_over";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: true,
-        accepts: |mv| matches!(mv.kind, MovementKind::HandOver { .. }),
-        plan,
-    }
-}
+both_arms_kind!("hand_over", MovementKind::HandOver { .. }, plan);
 
 fn plan(
     p: &mut Planner<'_>,

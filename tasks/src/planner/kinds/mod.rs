@@ -14,18 +14,11 @@
 //! | [`reach_both`] | `reach_to_grasp` with a goal per hand | both |
 //!
 //! A new kind: a variant of [`crate::scenario::MovementKind`] and its reading in the scenario,
-//! then a module here with its `plan` function and one `inventory::submit!`; a kind of one arm
-//! writes only its problems and segments ([`one_arm::OneArm`]), the shared prologue and the
-//! samples come from [`one_arm::movement`].
-
-pub(super) mod carry_both;
-pub(super) mod hand_over;
-pub(super) mod one_arm;
-pub(super) mod reach;
-pub(super) mod reach_both;
-pub(super) mod return_home;
-pub(super) mod transport;
-pub(super) mod transport_place;
+//! then a module here that registers itself with one line. A kind of one arm writes
+//! `one_arm_kind!("name", MovementKind::Variant { .. }, problems)` and only its problems and
+//! segments ([`one_arm::OneArm`]); the shared prologue and the samples come from
+//! [`one_arm::movement`]. A kind of both arms writes `both_arms_kind!("name",
+//! MovementKind::Variant { .. }, plan)` with its own [`PlanFn`].
 
 use super::{Planner, World};
 use crate::plan::MovementOut;
@@ -51,6 +44,49 @@ pub(crate) struct Kind {
 }
 
 inventory::collect!(Kind);
+
+/// Registers a movement kind of one arm where it is defined: its name, the
+/// [`MovementKind`](crate::scenario::MovementKind) pattern it plans, and the function that
+/// solves its problems ([`one_arm::ProblemsFn`]); the prologue and the samples are
+/// [`one_arm::movement`]'s.
+macro_rules! one_arm_kind {
+    ($name:literal, $pattern:pat, $problems:path) => {
+        inventory::submit! {
+            $crate::planner::kinds::Kind {
+                name: $name,
+                both: false,
+                accepts: |mv| matches!(mv.kind, $pattern),
+                plan: |p, index, mv, world| {
+                    $crate::planner::kinds::one_arm::movement(p, index, mv, world, $name, $problems)
+                },
+            }
+        }
+    };
+}
+
+/// Registers a movement kind of both arms where it is defined: its name, the
+/// [`MovementKind`](crate::scenario::MovementKind) pattern it plans, and its [`PlanFn`].
+macro_rules! both_arms_kind {
+    ($name:literal, $pattern:pat, $plan:path) => {
+        inventory::submit! {
+            $crate::planner::kinds::Kind {
+                name: $name,
+                both: true,
+                accepts: |mv| matches!(mv.kind, $pattern),
+                plan: $plan,
+            }
+        }
+    };
+}
+
+pub(super) mod carry_both;
+pub(super) mod hand_over;
+pub(super) mod one_arm;
+pub(super) mod reach;
+pub(super) mod reach_both;
+pub(super) mod return_home;
+pub(super) mod transport;
+pub(super) mod transport_place;
 
 /// The registered kind that plans `mv`, if any.
 pub(super) fn kind_of(mv: &MovementSpec) -> Option<&'static Kind> {

@@ -2,34 +2,18 @@
 //! with the hand free (n_j = 9) and the contact schedule closing onto the object (Pb);
 //! afterwards the hand holds the object.
 
-use super::one_arm::{self, OneArm};
-use super::Kind;
-use crate::plan::MovementOut;
+use super::one_arm::OneArm;
 use crate::planner::{bounce_segment, carried_spheres, slot, with_arm, Hold, Planner, World};
 use crate::scenario::semantics::TargetClearance;
-use crate::scenario::{MovementKind, MovementSpec};
+use crate::scenario::MovementKind;
 use crate::terms::setting::ArmSetting;
 use crate::PlanError;
 
-const NAME: &str = "reach_to_grasp";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: false,
-        accepts: |mv| matches!(mv.kind, MovementKind::ReachToGrasp { .. }),
-        plan,
-    }
-}
-
-fn plan(
-    p: &mut Planner<'_>,
-    index: usize,
-    mv: &MovementSpec,
-    world: &mut World,
-) -> Result<MovementOut, PlanError> {
-    one_arm::movement(p, index, mv, world, NAME, problems)
-}
+one_arm_kind!(
+    "reach_to_grasp",
+    MovementKind::ReachToGrasp { .. },
+    problems
+);
 
 fn problems(p: &mut Planner<'_>, m: &mut OneArm<'_>, world: &mut World) -> Result<(), PlanError> {
     let MovementKind::ReachToGrasp { object, grip } = &m.mv.kind else {

@@ -4,7 +4,6 @@
 //! contact schedule measures instead, in the joint bounce problem with both hands free
 //! (9 + 9 variables). Afterwards each hand holds its object.
 
-use super::Kind;
 use crate::motion::kin::ArmKin;
 use crate::plan::MovementOut;
 use crate::planner::both::add_synchrony;
@@ -16,16 +15,7 @@ use nlp_core::{Model, Vars};
 use robot_model::Arm;
 use std::sync::Arc;
 
-const NAME: &str = "reach_to_grasp";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: true,
-        accepts: |mv| matches!(mv.kind, MovementKind::ReachBoth { .. }),
-        plan,
-    }
-}
+both_arms_kind!("reach_to_grasp", MovementKind::ReachBoth { .. }, plan);
 
 fn plan(
     p: &mut Planner<'_>,

@@ -2,33 +2,13 @@
 //! it) and goes back to the home posture (Pb with home as the final posture, the contact
 //! schedule mirrored: the hand opens, then leaves).
 
-use super::one_arm::{self, OneArm};
-use super::Kind;
-use crate::plan::MovementOut;
+use super::one_arm::OneArm;
 use crate::planner::{bounce_segment, carried_out, other, slot, Planner, World};
 use crate::scenario::semantics::TargetClearance;
-use crate::scenario::{MovementKind, MovementSpec};
+use crate::scenario::MovementKind;
 use crate::PlanError;
 
-const NAME: &str = "return_home";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: false,
-        accepts: |mv| matches!(mv.kind, MovementKind::ReturnHome),
-        plan,
-    }
-}
-
-fn plan(
-    p: &mut Planner<'_>,
-    index: usize,
-    mv: &MovementSpec,
-    world: &mut World,
-) -> Result<MovementOut, PlanError> {
-    one_arm::movement(p, index, mv, world, NAME, problems)
-}
+one_arm_kind!("return_home", MovementKind::ReturnHome, problems);
 
 fn problems(p: &mut Planner<'_>, m: &mut OneArm<'_>, world: &mut World) -> Result<(), PlanError> {
     let sc = p.sc;

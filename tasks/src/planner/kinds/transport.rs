@@ -1,33 +1,13 @@
 //! `transport` of one arm: the held object carried so that its centre ends at `to` (Pa at the
 //! new place, Pb with the hand's joints fixed, n_j = 7).
 
-use super::one_arm::{self, OneArm};
-use super::Kind;
-use crate::plan::MovementOut;
+use super::one_arm::OneArm;
 use crate::planner::{bounce_segment, slot, with_arm, Planner, World};
-use crate::scenario::{MovementKind, MovementSpec};
+use crate::scenario::MovementKind;
 use crate::terms::setting::ArmSetting;
 use crate::PlanError;
 
-const NAME: &str = "transport";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: false,
-        accepts: |mv| matches!(mv.kind, MovementKind::Transport { .. }),
-        plan,
-    }
-}
-
-fn plan(
-    p: &mut Planner<'_>,
-    index: usize,
-    mv: &MovementSpec,
-    world: &mut World,
-) -> Result<MovementOut, PlanError> {
-    one_arm::movement(p, index, mv, world, NAME, problems)
-}
+one_arm_kind!("transport", MovementKind::Transport { .. }, problems);
 
 fn problems(p: &mut Planner<'_>, m: &mut OneArm<'_>, world: &mut World) -> Result<(), PlanError> {
     let MovementKind::Transport { object, to } = &m.mv.kind else {

@@ -2,33 +2,18 @@
 //! (Pa_1, Pb), then straight to the place (Pa_2, a direct segment) and released there,
 //! standing on `support`, whose spheres the carried object is exempt against in Pa_2.
 
-use super::one_arm::{self, OneArm};
-use super::Kind;
-use crate::plan::{MovementOut, SegmentOut};
+use super::one_arm::OneArm;
+use crate::plan::SegmentOut;
 use crate::planner::{bounce_segment, slot, target_out, with_arm, Planner, World};
-use crate::scenario::{MovementKind, MovementSpec};
+use crate::scenario::MovementKind;
 use crate::terms::setting::ArmSetting;
 use crate::PlanError;
 
-const NAME: &str = "transport_place";
-
-inventory::submit! {
-    Kind {
-        name: NAME,
-        both: false,
-        accepts: |mv| matches!(mv.kind, MovementKind::TransportPlace { .. }),
-        plan,
-    }
-}
-
-fn plan(
-    p: &mut Planner<'_>,
-    index: usize,
-    mv: &MovementSpec,
-    world: &mut World,
-) -> Result<MovementOut, PlanError> {
-    one_arm::movement(p, index, mv, world, NAME, problems)
-}
+one_arm_kind!(
+    "transport_place",
+    MovementKind::TransportPlace { .. },
+    problems
+);
 
 fn problems(p: &mut Planner<'_>, m: &mut OneArm<'_>, world: &mut World) -> Result<(), PlanError> {
     let MovementKind::TransportPlace {
