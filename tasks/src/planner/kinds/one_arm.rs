@@ -2,9 +2,9 @@
 //! exemption of what the idle hand has just placed, and, once the kind has solved its
 //! problems, the samples at the planning resolution and the movement's record.
 
-use super::super::{carried_out, object_out, other, slot, Planner, World};
+use super::super::{carried_out, other, scene_of, slot, Planner, World};
 use crate::motion::trajectory::sample_postures;
-use crate::plan::{CarriedOut, MovementOut, ObjectOut, ProblemOut, SegmentOut};
+use crate::plan::{CarriedOut, MovementOut, ProblemOut, SegmentOut};
 use crate::scenario::MovementSpec;
 use crate::PlanError;
 use robot_model::{Arm, N_JOINTS};
@@ -59,12 +59,7 @@ pub(in crate::planner) fn movement(
         })
     };
     // Scene and holdings as they are during the movement (for the plan file).
-    let scene_now: Vec<ObjectOut> = world
-        .objects
-        .iter()
-        .filter(|o| o.holds.is_empty())
-        .map(|o| object_out(&o.object))
-        .collect();
+    let scene_now = scene_of(world);
     let mut m = OneArm {
         index,
         mv,
