@@ -234,7 +234,7 @@ fn a_coarse_plan_that_dipped_between_samples_passes_the_check() {
         assert_eq!(sc.settings.sample_margin, 0.0, "no user margin on top");
         let s = build_solver(&sc.solver, None).unwrap();
         let p = plan(&sc, s.as_ref(), &mut Quiet).unwrap();
-        let report = check_plan(&p, &sc.robot).unwrap();
+        let report = check_plan(&p, &sc).unwrap();
         println!("{report}");
         assert!(report.passed(), "N_T = {n_t}: {report}");
         // Nothing closer than check's tolerance (the column stands on the table at the start

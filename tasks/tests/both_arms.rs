@@ -25,6 +25,11 @@ fn plan_text(text: &str) -> Result<Plan, String> {
     plan_own(&sc).map_err(|e| e.to_string())
 }
 
+/// The scenario of `text`, which `check` judges its plan by.
+fn scenario(text: &str) -> Scenario {
+    Scenario::from_str_at(text, "both.toml", Some(&root().join("scenarios"))).unwrap()
+}
+
 fn the_plan() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
     PLAN.get_or_init(|| plan_text(&scenario_text()).unwrap())
@@ -152,10 +157,7 @@ fn the_hand_over_of_both_arms_is_planned_checked_and_as_recorded() {
         ]
     );
     // check at 10x: both arms against everything and each other.
-    let robot = Scenario::from_str_at(&scenario_text(), "both.toml", None)
-        .unwrap()
-        .robot;
-    let report = check_plan(p, &robot).unwrap();
+    let report = check_plan(p, &scenario(&scenario_text())).unwrap();
     assert!(report.passed(), "{report}");
     // An independent measure of the arms' gap while both move: clear at the planner's
     // samples (its rows) and at ten times the resolution.
@@ -235,7 +237,7 @@ fn both_hands_carry_the_column_together() {
     let mut thetab = seg.theta0.clone();
     thetab[0] += 0.05;
     seg.thetab = Some(thetab);
-    let report = check_plan(&bad, &robot).unwrap();
+    let report = check_plan(&bad, &scenario(&scenario_text())).unwrap();
     assert!(
         report
             .violations
@@ -256,11 +258,8 @@ fn check_measures_the_second_arm_where_it_moves() {
     let mut thetab = seg.theta0.clone();
     thetab[1] -= 2.0;
     seg.thetab = Some(thetab);
-    let robot = Scenario::from_str_at(&scenario_text(), "both.toml", None)
-        .unwrap()
-        .robot;
     assert!(arms_gap(&p, 1, 200) < -10.0, "{}", arms_gap(&p, 1, 200));
-    let report = check_plan(&p, &robot).unwrap();
+    let report = check_plan(&p, &scenario(&scenario_text())).unwrap();
     assert!(!report.passed());
     let between_arms = report.violations.iter().any(|v| {
         v.movement == 2
@@ -397,12 +396,6 @@ left = { object = "magenta_column", grip = { offset = -60.0, x7 = "down" } }
 roles = { synchrony = 1.0 }
 "#;
 
-fn robot() -> robot_model::Robot {
-    Scenario::from_str_at(&scenario_text(), "both.toml", None)
-        .unwrap()
-        .robot
-}
-
 /// Both hands reach for two columns at once: one joint Pa (7 + 7 variables) and one joint Pb
 /// with both hands free (9 + 9), each hand's contact schedule against its own column; `check`
 /// passes, and afterwards each hand holds its column (the right one carries it next, the left
@@ -456,29 +449,29 @@ to = [430.0, -620.0, -330.0]
         m2.idle_carried.as_ref().map(|c| c.object.as_str()),
         Some("magenta_column")
     );
-    let robot = robot();
-    let report = check_plan(&p, &robot).unwrap();
+    let sc = scenario(&text);
+    let report = check_plan(&p, &sc).unwrap();
     assert!(report.passed(), "{report}");
     let c = &report.movements[0];
     assert_eq!(c.contact.as_ref().unwrap().object, "blue_column");
     assert_eq!(c.second_contact.as_ref().unwrap().object, "magenta_column");
     assert!(!c.second_contact.as_ref().unwrap().touching.is_empty());
-    // A grasped column is exempt for its own hand only: recorded as the left hand's goal, the
-    // blue column leaves the magenta one an obstacle of the left arm, whose fingers are in it.
+    // A grasped column is exempt for its own hand only: the plan that records the blue
+    // column as the left hand's goal too is told that the scenario's is the magenta one.
     let mut other_goal = p.clone();
     other_goal.movements[0].second.as_mut().unwrap().object = Some("blue_column".into());
-    let report = check_plan(&other_goal, &robot).unwrap();
+    let report = check_plan(&other_goal, &sc).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
-            && v.kind == tasks::verify::ViolationKind::Collision
-            && v.what.contains("sphere `left.")
-            && v.what.contains("into `magenta_column`")),
+            && v.kind == tasks::verify::ViolationKind::Task
+            && v.what.contains("second.object")
+            && v.what.contains("magenta_column")),
         "{report}"
     );
     // A left hand that ends 0.1 rad of its wrist away misses its column.
     let mut bad = p.clone();
     bad.movements[0].second.as_mut().unwrap().segments[0].thetaf[5] += 0.1;
-    let report = check_plan(&bad, &robot).unwrap();
+    let report = check_plan(&bad, &sc).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
             && v.kind == tasks::verify::ViolationKind::TargetPosition
@@ -538,7 +531,7 @@ to = [420.0, 50.0, -250.0]
         ),
         (Some("magenta_column"), Some("magenta_column"))
     );
-    let report = check_plan(&p, &robot()).unwrap();
+    let report = check_plan(&p, &scenario(&text)).unwrap();
     assert!(report.passed(), "{report}");
     let c = &report.movements[0];
     for contact in [&c.contact, &c.second_contact] {

@@ -103,8 +103,8 @@ fn a_hand_pinches_the_base_from_its_side_and_lifts_it_off_its_stand() {
     // The lift starts from the stand: the lift-off row against the stand's top.
     let p2b = &p.movements[1].problems[1];
     assert!(p2b.families.iter().any(|f| f.name == "lift_off"), "{p2b:?}");
-    let robot = robot_model::Robot::aros();
-    let report = check_plan(p, &robot).unwrap();
+    let lift = Scenario::from_str_at(&scene(LIFT), "boxes.toml", None).unwrap();
+    let report = check_plan(p, &lift).unwrap();
     assert!(report.passed(), "{report}");
 
     // Independently: at the end of the reach, the hand's z7 points into the base (+y) and x7
@@ -181,7 +181,8 @@ fn check_refuses_a_hand_turned_off_the_pinch() {
     // The forearm's roll turned by 10 degrees at the end of the reach (and the lift's start).
     let m = &mut p.movements[0];
     m.segments[0].thetaf[4] += 10f64.to_radians();
-    let report = check_plan(&p, &robot_model::Robot::aros()).unwrap();
+    let lift = Scenario::from_str_at(&scene(LIFT), "boxes.toml", None).unwrap();
+    let report = check_plan(&p, &lift).unwrap();
     assert!(!report.passed());
     let text = report.to_string();
     assert!(text.contains(" off "), "{text}");
@@ -297,7 +298,7 @@ fn both_hands_pinch_the_base_on_opposite_sides_and_carry_it_together() {
         .find(|f| f.name == "held_together")
         .unwrap();
     assert_eq!(held.rows, 3 * (sc.settings.n_t - 1));
-    let report = check_plan(p, &sc.robot).unwrap();
+    let report = check_plan(p, sc).unwrap();
     assert!(report.passed(), "{report}");
     // The optima as recorded (no worse than the golden file).
     let golden =

@@ -8,7 +8,7 @@ use robot_model::{Arm, Robot};
 use tasks::files::{write_atomic, write_json_atomic};
 use tasks::plan::file::{read_plan, PlanFileError};
 use tasks::plan::ObjectOut;
-use tasks::verify::{check_plan, ViolationKind};
+use tasks::verify::{check_stated, ViolationKind};
 
 fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch("check", name)
@@ -17,7 +17,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 #[test]
 fn a_known_good_movement_passes() {
     let robot = Robot::aros();
-    let report = check_plan(&plan(GOOD, None), &robot).unwrap();
+    let report = check_stated(&plan(GOOD, None), &robot).unwrap();
     println!("{report}");
     assert!(report.passed(), "{report}");
     let m = &report.movements[0];
@@ -34,7 +34,7 @@ fn a_joint_beyond_its_limit_is_rejected() {
     let mut p = plan(GOOD, None);
     // Left theta_4 has the upper limit 10 degrees; home is -95.
     p.movements[0].segments[0].thetaf[3] = 0.3;
-    let report = check_plan(&p, &robot).unwrap();
+    let report = check_stated(&p, &robot).unwrap();
     assert!(!report.passed());
     let v = report
         .violations
@@ -66,7 +66,7 @@ fn an_obstacle_across_the_hand_path_is_rejected() {
     p.movements[0].scene.push(box_.clone());
     // The plan's own scene has it too (check compares the two).
     p.scene.push(box_.clone());
-    let report = check_plan(&p, &robot).unwrap();
+    let report = check_stated(&p, &robot).unwrap();
     println!("{report}");
     assert!(!report.passed());
     assert!(report
@@ -78,10 +78,10 @@ fn an_obstacle_across_the_hand_path_is_rejected() {
     assert!(m.clearance < -5.0);
     // Exempt as the grasped object, it still collides before tau = 0.8.
     p.movements[0].exempt = vec![("box_in_the_way".into(), "grasped".into())];
-    assert!(!check_plan(&p, &robot).unwrap().passed());
+    assert!(!check_stated(&p, &robot).unwrap().passed());
     // As the carried object itself, it is not an obstacle at all.
     p.movements[0].exempt = vec![("box_in_the_way".into(), "carried".into())];
-    assert!(check_plan(&p, &robot).unwrap().passed());
+    assert!(check_stated(&p, &robot).unwrap().passed());
 }
 
 #[test]
@@ -89,7 +89,7 @@ fn a_target_not_reached_is_rejected() {
     let robot = Robot::aros();
     let mut p = plan(GOOD, None);
     p.movements[0].segments[0].target.as_mut().unwrap().x_tar[2] += 1.5;
-    let report = check_plan(&p, &robot).unwrap();
+    let report = check_stated(&p, &robot).unwrap();
     assert_eq!(report.violations.len(), 1, "{report}");
     assert_eq!(report.violations[0].kind, ViolationKind::TargetPosition);
     assert!((report.violations[0].amount - 1.5).abs() < 1e-9);
@@ -108,7 +108,7 @@ fn a_target_not_reached_is_rejected() {
     let nu = u.iter().map(|x| x * x).sum::<f64>().sqrt();
     let th = 3f64.to_radians();
     t.z_tar = std::array::from_fn(|i| th.cos() * z[i] + th.sin() * u[i] / nu);
-    let report = check_plan(&p, &robot).unwrap();
+    let report = check_stated(&p, &robot).unwrap();
     assert_eq!(report.violations.len(), 1, "{report}");
     assert_eq!(report.violations[0].kind, ViolationKind::TargetOrientation);
     assert!((report.violations[0].amount - 3.0).abs() < 1e-6);
@@ -119,36 +119,36 @@ fn a_malformed_plan_is_an_error_naming_the_field() {
     let robot = Robot::aros();
     let mut p = plan(GOOD, None);
     p.movements[0].segments[0].thetaf.truncate(9);
-    let e = check_plan(&p, &robot).unwrap_err();
+    let e = check_stated(&p, &robot).unwrap_err();
     assert_eq!(
         e.to_string(),
         "movements[0].segments[0].thetaf has 9 values, expected 11"
     );
     let mut p = plan(GOOD, None);
     p.movements[0].segments[0].theta0[4] = f64::NAN;
-    let e = check_plan(&p, &robot).unwrap_err();
+    let e = check_stated(&p, &robot).unwrap_err();
     assert_eq!(e.field, "movements[0].segments[0].theta0[4]");
     let mut p = plan(GOOD, None);
     p.movements[0].idle_posture.clear();
     assert_eq!(
-        check_plan(&p, &robot).unwrap_err().field,
+        check_stated(&p, &robot).unwrap_err().field,
         "movements[0].idle_posture"
     );
     let mut p = plan(GOOD, None);
     p.movements[0].arm = "middle".into();
     assert_eq!(
-        check_plan(&p, &robot).unwrap_err().field,
+        check_stated(&p, &robot).unwrap_err().field,
         "movements[0].arm"
     );
     let mut p = plan(GOOD, None);
     p.movements[0].segments[0].tb = 1.0;
     assert_eq!(
-        check_plan(&p, &robot).unwrap_err().field,
+        check_stated(&p, &robot).unwrap_err().field,
         "movements[0].segments[0].tb"
     );
     let mut p = plan(GOOD, None);
     p.settings.n_t = 0;
-    assert!(check_plan(&p, &robot).is_err());
+    assert!(check_stated(&p, &robot).is_err());
 }
 
 struct Unserialisable;
@@ -221,7 +221,7 @@ mod held_column_between_the_old_spheres {
     use tasks::motion::kin::{ArmKin, Layout};
     use tasks::plan::{CarriedOut, HeldCylinderOut, ObjectOut};
     use tasks::planner::families::{CollisionRows, ObstacleRows, TableRows, TorsoRows};
-    use tasks::verify::{check_plan, ViolationKind};
+    use tasks::verify::{check_stated, ViolationKind};
 
     /// The former model of the column: 5 spheres of radius 45, the outer ones flush with the
     /// ends (half-span 125).
@@ -339,7 +339,7 @@ mod held_column_between_the_old_spheres {
         for c in old.sphere_centres(&f7) {
             assert!(b.exact_clearance(c, 45.0) > 7.0);
         }
-        let report = check_plan(&p, &robot).unwrap();
+        let report = check_stated(&p, &robot).unwrap();
         println!("{report}");
         let v = report
             .violations

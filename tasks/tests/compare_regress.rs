@@ -380,6 +380,8 @@ fn provenance_differences_are_named_and_another_solver_is_a_failure() {
     let plan = tasks::plan::Plan {
         schema: tasks::plan::SCHEMA.into(),
         scenario: sc.name.clone(),
+        scenario_file: String::new(),
+        scenario_sha256: String::new(),
         robot: "builtin:aros".into(),
         robot_sha256: String::new(),
         table_height: 0.0,

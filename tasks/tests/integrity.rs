@@ -211,7 +211,7 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
         half_extents: [60.0; 3],
         euler: [0.0; 3],
     });
-    let report = tasks::verify::check_plan(&bad, &Robot::aros()).unwrap();
+    let report = tasks::verify::check_stated(&bad, &Robot::aros()).unwrap();
     let v = report
         .violations
         .iter()
@@ -222,14 +222,22 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
     // The table top raised 2 m: the idle arm is under it (as is the moving one).
     let mut under = p.clone();
     under.table_height += 2000.0;
+    let out = tasks::verify::check_stated(&under, &Robot::aros())
+        .unwrap()
+        .to_string();
+    assert!(
+        out.contains("sphere `right.") && out.contains("into `table`"),
+        "{out}"
+    );
+    // `bimanual check` judges no plan without its scenario (issue 25).
     let f = d.join("under.json");
     tasks::files::write_json_atomic(&f, &under).unwrap();
     let o = run(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
-    let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("sphere `right.") && out.contains("into `table`"),
-        "{out}"
+        stderr(&o).contains("does not pin the scenario it was made from"),
+        "{}",
+        stderr(&o)
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -239,14 +247,14 @@ fn check_finds_the_idle_arm_inside_an_object_and_under_the_table() {
 fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     let robot = Robot::aros();
     let good = synthetic(GOOD, None);
-    assert!(tasks::verify::check_plan(&good, &robot).unwrap().passed());
+    assert!(tasks::verify::check_stated(&good, &robot).unwrap().passed());
     // The idle right arm's theta_2 at sample 5 turned 1.5 rad down in the recorded samples
     // only: the segments and the idle posture are unchanged.
     let mut bad = good.clone();
     bad.movements[0].right[5][1] -= 1.5;
     bad.movements[0].times[7] += 1e-3;
     bad.movements[0].hand_path[20][2] -= 340.0;
-    let report = tasks::verify::check_plan(&bad, &robot).unwrap();
+    let report = tasks::verify::check_stated(&bad, &robot).unwrap();
     let find = |k: ViolationKind| {
         report
             .violations
@@ -272,39 +280,59 @@ fn recorded_samples_that_differ_from_the_segments_are_rejected() {
     );
     assert!((v.amount - 340.0).abs() < 1e-9, "{v:?}");
     assert_eq!(report.violations.len(), 3, "{report}");
-    // Through the CLI: exit 1, the sample named.
+    // Through the CLI, on a real plan: exit 1, the sample named.
     let d = common::scratch("integrity", "samples");
+    let (sc_file, mut real) = toy_plan_file();
+    real.movements[0].right[5][1] -= 1.5;
     let f = d.join("plan.json");
-    tasks::files::write_json_atomic(&f, &bad).unwrap();
-    let o = run(&["check", f.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    tasks::files::write_json_atomic(&f, &real).unwrap();
+    let o = run(&[
+        "check",
+        f.to_str().unwrap(),
+        "--scenario",
+        sc_file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("movements[0].right[5][1]"));
     // A sample missing: malformed, naming the array.
     let mut short = good.clone();
     short.movements[0].left.pop();
-    let e = tasks::verify::check_plan(&short, &robot).unwrap_err();
+    let e = tasks::verify::check_stated(&short, &robot).unwrap_err();
     assert_eq!(e.field, "movements[0].left");
     assert_eq!(e.problem, "has 20 samples, expected 21 (from the segments)");
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// The toy-vehicle plan, made once for this binary.
-fn toy_plan() -> &'static tasks::plan::Plan {
-    static PLAN: std::sync::OnceLock<tasks::plan::Plan> = std::sync::OnceLock::new();
+/// The toy-vehicle scenario and its plan, made once for this binary.
+fn toy() -> &'static (Scenario, tasks::plan::Plan) {
+    static PLAN: std::sync::OnceLock<(Scenario, tasks::plan::Plan)> = std::sync::OnceLock::new();
     PLAN.get_or_init(|| {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
         let sc = Scenario::from_file(root.join("scenarios/toy-vehicle.toml")).unwrap();
         let s = tasks::scenario::solver::build_solver(&sc.solver, None).unwrap();
-        plan(&sc, s.as_ref(), &mut Quiet).unwrap()
+        let p = plan(&sc, s.as_ref(), &mut Quiet).unwrap();
+        (sc, p)
     })
 }
 
+/// The toy-vehicle plan.
+fn toy_plan() -> &'static tasks::plan::Plan {
+    &toy().1
+}
+
+/// The shipped toy-vehicle scenario's file and its plan.
+fn toy_plan_file() -> (PathBuf, tasks::plan::Plan) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    (root.join("scenarios/toy-vehicle.toml"), toy_plan().clone())
+}
+
+/// The faults of the sequence and of the task (what the plan says of the scenario's task).
 fn sequence_faults(p: &tasks::plan::Plan) -> Vec<String> {
-    tasks::verify::check_plan(p, &Robot::aros())
+    tasks::verify::check_plan(p, &toy().0)
         .unwrap()
         .violations
         .into_iter()
-        .filter(|v| v.kind == ViolationKind::Sequence)
+        .filter(|v| matches!(v.kind, ViolationKind::Sequence | ViolationKind::Task))
         .map(|v| v.what)
         .collect()
 }
@@ -312,13 +340,13 @@ fn sequence_faults(p: &tasks::plan::Plan) -> Vec<String> {
 // Item 4: the sequence as a whole.
 #[test]
 fn check_rejects_a_sequence_that_does_not_hold_together() {
-    let robot = Robot::aros();
+    let sc = &toy().0;
     let good = toy_plan();
     assert!(sequence_faults(good).is_empty());
     // No movement at all.
     let mut none = good.clone();
     none.movements.clear();
-    let e = tasks::verify::check_plan(&none, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&none, sc).unwrap_err();
     assert_eq!(
         e.to_string(),
         "movements is empty: a plan has at least one movement"
@@ -336,14 +364,14 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
         has("movements[1].segments[0].theta0 is not where the left arm's movement 1 ended"),
         "{faults:#?}"
     );
+    // The scenario's second movement is the transport to the hand-over point: the plan's
+    // is not, and what follows cannot be judged against the scenario.
     assert!(
-        has(
-            "movements[2].carried: the right hand carries `magenta_column`, which it never grasped"
-        ),
+        has("movements[1].kind is `return_home`, the scenario's movement `carry it to the hand-over point (left)` is a `transport`"),
         "{faults:#?}"
     );
     assert!(
-        has("movements[1]: the left hand lets go of `magenta_column`, which no other hand holds"),
+        has("movements: the plan has 3 of the scenario's 5 movements"),
         "{faults:#?}"
     );
     // An infeasible problem.
@@ -364,15 +392,25 @@ fn check_rejects_a_sequence_that_does_not_hold_together() {
     // Duplicate indices.
     let mut dup = good.clone();
     dup.movements[1].index = 1;
-    let e = tasks::verify::check_plan(&dup, &robot).unwrap_err();
+    let e = tasks::verify::check_plan(&dup, sc).unwrap_err();
     assert_eq!(e.field, "movements[1].index");
     // Through the CLI: exit 1 and the fault printed.
     let d = common::scratch("integrity", "sequence");
     let f = d.join("plan.json");
     tasks::files::write_json_atomic(&f, &cut).unwrap();
-    let o = run(&["check", f.to_str().unwrap()]);
+    let toy_file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/toy-vehicle.toml");
+    let o = run(&[
+        "check",
+        f.to_str().unwrap(),
+        "--scenario",
+        toy_file.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("which it never grasped"));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("the scenario's movement `"),
+        "{}",
+        common::stdout(&o)
+    );
     // An unknown field in a plan is rejected, naming it.
     let mut v = serde_json::to_value(good).unwrap();
     v["movements"][0]["colour"] = serde_json::json!("blue");
@@ -703,11 +741,11 @@ fn sizes_and_values_beyond_their_bounds_are_refused() {
     let robot = Robot::aros();
     let mut p = synthetic(GOOD, None);
     p.settings.n_t = 100_000;
-    let e = tasks::verify::check_plan(&p, &robot).unwrap_err();
+    let e = tasks::verify::check_stated(&p, &robot).unwrap_err();
     assert_eq!(e.to_string(), "settings.n_t is 100000, expected 2 to 1000");
     let mut p = synthetic(GOOD, None);
     p.movements[0].segments[0].td = 1e-300;
-    let e = tasks::verify::check_plan(&p, &robot).unwrap_err();
+    let e = tasks::verify::check_stated(&p, &robot).unwrap_err();
     assert_eq!(e.field, "movements[0].segments[0].td");
 }
 
@@ -751,12 +789,10 @@ fn plan_fails_when_its_plan_fails_the_check() {
 // A movement without any problem is not a plan's movement.
 #[test]
 fn check_refuses_a_movement_without_problems() {
-    let mut p = synthetic(GOOD, None);
-    assert!(tasks::verify::check_plan(&p, &Robot::aros())
-        .unwrap()
-        .passed());
+    let mut p = toy_plan().clone();
+    assert!(tasks::verify::check_plan(&p, &toy().0).unwrap().passed());
     p.movements[0].problems.clear();
-    let report = tasks::verify::check_plan(&p, &Robot::aros()).unwrap();
+    let report = tasks::verify::check_plan(&p, &toy().0).unwrap();
     assert!(!report.passed());
     let faults: Vec<&str> = report.violations.iter().map(|v| v.what.as_str()).collect();
     assert_eq!(
@@ -766,7 +802,19 @@ fn check_refuses_a_movement_without_problems() {
     let d = common::scratch("integrity", "no-problems");
     let f = d.join("plan.json");
     tasks::files::write_json_atomic(&f, &p).unwrap();
-    assert_eq!(run(&["check", f.to_str().unwrap()]).status.code(), Some(1));
+    let toy_file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios/toy-vehicle.toml");
+    let o = run(&[
+        "check",
+        f.to_str().unwrap(),
+        "--scenario",
+        toy_file.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        common::stdout(&o).contains("problems is empty"),
+        "{}",
+        common::stdout(&o)
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 

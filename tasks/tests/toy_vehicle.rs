@@ -16,9 +16,13 @@ use tasks::study::regress::{compare, Golden, Verdict};
 /// profile's opt-level).
 fn the_plan() -> &'static Plan {
     static PLAN: OnceLock<Plan> = OnceLock::new();
-    PLAN.get_or_init(|| {
-        plan_own(&Scenario::from_file(root().join("scenarios/toy-vehicle.toml")).unwrap()).unwrap()
-    })
+    PLAN.get_or_init(|| plan_own(the_scenario()).unwrap())
+}
+
+/// The shipped scenario, which `check` judges the plan by.
+fn the_scenario() -> &'static Scenario {
+    static SC: OnceLock<Scenario> = OnceLock::new();
+    SC.get_or_init(|| Scenario::from_file(root().join("scenarios/toy-vehicle.toml")).unwrap())
 }
 
 #[test]
@@ -355,9 +359,9 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
     let (relaxed, upper) = row(&s.inscribed());
     assert!(relaxed <= upper, "relaxed row {relaxed} > {upper}");
 
-    // check: the same column in the scene fails the plan, naming the sphere and the column
-    // (movement 2 starts at that posture: 2 mm); declared as its inscribed ellipsoid it is
-    // clear there (movement 1's path crosses the probe either way).
+    // check: the same column in the scenario's scene (and the plan's) fails the plan, naming
+    // the sphere and the column (movement 2 starts at that posture: 2 mm); declared as its
+    // inscribed ellipsoid it is clear there (movement 1's path crosses the probe either way).
     let with = |shape: &str, half: [f64; 3]| {
         let mut bad = plan.clone();
         let o = tasks::plan::ObjectOut {
@@ -371,7 +375,16 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
         for m in &mut bad.movements {
             m.scene.push(o.clone());
         }
-        tasks::verify::check_plan(&bad, &robot).unwrap()
+        let mut sc = the_scenario().clone();
+        sc.objects.push(tasks::scenario::SceneObject {
+            name: "probe".into(),
+            shape: if shape == "cylinder" {
+                Solid::cylinder(c, half[0], half[2])
+            } else {
+                Solid::ellipsoid(c, half)
+            },
+        });
+        tasks::verify::check_plan(&bad, &sc).unwrap()
     };
     let report = with("cylinder", [45.0, 45.0, 170.0]);
     assert!(
@@ -392,10 +405,9 @@ fn a_sphere_at_a_columns_rim_is_refused_by_the_planners_rows_and_by_check() {
 
 #[test]
 fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
-    let robot = robot_model::Robot::aros();
     let plan = the_plan();
     // The shipped plan: the grasp of movement 1 passes, with the fingertips touching.
-    let report = tasks::verify::check_plan(plan, &robot).unwrap();
+    let report = tasks::verify::check_plan(plan, the_scenario()).unwrap();
     assert!(report.passed(), "{report:?}");
     let contact = report.movements[0].contact.as_ref().unwrap();
     assert_eq!(contact.kind, "grasp");
@@ -406,19 +418,27 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
         report.movements[3].contact.as_ref().unwrap().kind,
         "release"
     );
-    // The column 5 mm wider: the fingertips' centres end 5 mm inside it, and before the
-    // contact the fingers go deeper into it than the schedule allows.
-    let mut bad = plan.clone();
-    for o in bad
-        .scene
+    // The column 5 mm wider in the scenario: the fingertips' centres end 5 mm inside it, and
+    // before the contact the fingers go deeper into it than the schedule allows.
+    let mut wider = the_scenario().clone();
+    for o in wider
+        .objects
         .iter_mut()
-        .chain(bad.movements[0].scene.iter_mut())
         .filter(|o| o.name == "magenta_column")
     {
-        o.half_extents[0] += 5.0;
-        o.half_extents[1] += 5.0;
+        let robot_model::SolidKind::Cylinder {
+            radius,
+            half_height,
+        } = o.shape.kind
+        else {
+            panic!("the column is a cylinder");
+        };
+        o.shape.kind = robot_model::SolidKind::Cylinder {
+            radius: radius + 5.0,
+            half_height,
+        };
     }
-    let report = tasks::verify::check_plan(&bad, &robot).unwrap();
+    let report = tasks::verify::check_plan(plan, &wider).unwrap();
     let v: Vec<_> = report
         .violations
         .iter()
@@ -439,7 +459,7 @@ fn fingers_inside_the_grasped_column_fail_check_before_and_at_the_contact() {
     for j in 8..11 {
         b[j] = thetaf[j] + 0.4;
     }
-    let report = tasks::verify::check_plan(&early, &robot).unwrap();
+    let report = tasks::verify::check_plan(&early, the_scenario()).unwrap();
     assert!(
         report.violations.iter().any(|v| v.movement == 1
             && v.what
@@ -470,9 +490,8 @@ fn the_hand_opens_wider_than_the_column_and_closes_onto_it() {
 
 #[test]
 fn check_measures_the_held_column_itself_and_the_planner_covers_it() {
-    let robot = robot_model::Robot::aros();
     let plan = the_plan();
-    let report = tasks::verify::check_plan(plan, &robot).unwrap();
+    let report = tasks::verify::check_plan(plan, the_scenario()).unwrap();
     assert!(report.passed(), "{report}");
     // Movement 2 starts with the column standing on the table: its cylinder's lowest point,
     // not a sphere's, touches the table top.

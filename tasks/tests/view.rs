@@ -182,7 +182,7 @@ fn the_data_follows_the_plan_and_the_checker() {
         }
         // The clearance at the plan's samples is never below the checker's minimum over its
         // ten times finer samples (same rules, a subset of the samples), and comes near it.
-        let report = tasks::verify::check_plan(p, &robot).unwrap();
+        let report = tasks::verify::check_stated(p, &robot).unwrap();
         for (mv, mc) in data.movements.iter().zip(&report.movements) {
             let (Some(v), Some(c)) = (&mv.min_clearance, &mc.min_clearance) else {
                 panic!("movement {}: no clearance", mv.index);

@@ -135,11 +135,17 @@ enum Command {
         #[arg(long)]
         update: bool,
     },
-    /// Verify a plan on its own: joint limits, target poses, no collision at ten times the
-    /// planning time resolution with exact distances; exit code 0 only when all hold.
+    /// Verify a plan against the scenario it pins: the task (objects, grasps, targets,
+    /// exemptions, settings) re-derived from the scenario and the robot, joint limits, target
+    /// poses, no collision at ten times the planning time resolution with exact distances;
+    /// exit code 0 only when all hold.
     Check {
         /// The plan file (plan.json).
         plan: PathBuf,
+        /// The scenario file, where it is not the plan's `scenario_file` (resolved against the
+        /// plan's folder); its text must have the plan's `scenario_sha256`.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
     },
     /// Write an interactive 3D view of a plan: one self-contained HTML file (three.js
     /// inlined) that opens from disk in a browser.
@@ -385,7 +391,7 @@ fn run(cli: Cli) -> Result<()> {
             csv.as_deref(),
             profile.as_deref(),
         ),
-        Command::Check { plan } => check_cmd(&plan),
+        Command::Check { plan, scenario } => check_cmd(&plan, scenario.as_deref()),
         Command::Robustness {
             variants,
             seed,
@@ -732,7 +738,9 @@ fn plan_cmd(
     let mut p = run.plan;
     // The robot file named from the plan's folder, where `check` looks for it (issue 12,
     // item 5).
-    p.robot = tasks::plan::file::robot_path_from(&p.robot, out);
+    p.robot = tasks::plan::file::path_from(&p.robot, out);
+    // The scenario too: `check` re-derives the task from it (issue 25).
+    p.scenario_file = tasks::plan::file::path_from(&path.display().to_string(), out);
     let file = out.join("plan.json");
     // A problem not solved (issue 14): no plan. What is known, marked incomplete, is kept as
     // `plan.failed.json`, like a plan that fails its check; the previous set stays.
@@ -767,7 +775,7 @@ fn plan_cmd(
     }
     // The plan's own check, the same as `bimanual check`, whatever N_T (issue 12, item 9): a
     // plan that fails it replaces nothing; it is kept as `plan.failed.json` to be looked at.
-    let report = tasks::verify::check_plan(&p, &sc.robot)
+    let report = tasks::verify::check_plan(&p, &sc)
         .context("the plan made cannot be checked (a bug of the planner)")?;
     clock.lap("check");
     if !report.passed() {
@@ -875,12 +883,14 @@ fn check_terms_cmd(path: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
-fn check_cmd(path: &std::path::Path) -> Result<()> {
+fn check_cmd(path: &std::path::Path, scenario: Option<&std::path::Path>) -> Result<()> {
     let plan = tasks::plan::file::read_plan(path)?;
-    // The robot the plan was made with, found from the plan file and pinned by its hash
-    // (issue 12, item 5).
-    let robot = tasks::plan::file::plan_robot(&plan, path)?;
-    let report = tasks::verify::check_plan(&plan, &robot)
+    // The scenario the plan was made from, found from the plan file (or given) and pinned by
+    // its hash, with its robot, pinned too (issue 12, item 5; issue 25): the robot found from
+    // the plan file, then the scenario's, which must be the same description.
+    tasks::plan::file::plan_robot(&plan, path)?;
+    let sc = tasks::verify::plan_scenario(&plan, path, scenario)?;
+    let report = tasks::verify::check_plan(&plan, &sc)
         .with_context(|| format!("plan file `{}`", path.display()))?;
     print!("{report}");
     if !report.passed() {

@@ -246,11 +246,11 @@ impl Drop for OutputSet {
     }
 }
 
-/// The robot file `robot` (as the scenario resolved it) named relative to the folder `dir`
-/// where the plan is written (issue 12, item 5), so that `check` finds it from the plan file
-/// wherever it runs; absolute when no relative path exists (another drive). `builtin:aros`
-/// stays as it is.
-pub fn robot_path_from(robot: &str, dir: &Path) -> String {
+/// The file `robot` (the robot file as the scenario resolved it, or the scenario file) named
+/// relative to the folder `dir` where the plan is written (issue 12, item 5; issue 25), so
+/// that `check` finds it from the plan file wherever it runs; absolute when no relative path
+/// exists (another drive). `builtin:aros` stays as it is.
+pub fn path_from(robot: &str, dir: &Path) -> String {
     if robot == "builtin:aros" {
         return robot.to_string();
     }

@@ -21,6 +21,15 @@ pub struct Plan {
     pub schema: String,
     /// The scenario's name.
     pub scenario: String,
+    /// The scenario file the plan was made from, relative to the plan file's folder (or
+    /// absolute): `bimanual check` re-derives the task from it (issue 25), never from what the
+    /// plan says of itself.
+    #[serde(default)]
+    pub scenario_file: String,
+    /// SHA-256 of the scenario file's text (hex): `bimanual check` refuses a scenario whose text
+    /// has another hash (and a plan without one).
+    #[serde(default)]
+    pub scenario_sha256: String,
     /// The robot description the plan was made with: `builtin:aros` for the shipped one, else
     /// its file, relative to the plan file's folder (or absolute).
     pub robot: String,

@@ -248,7 +248,8 @@ impl Planner<'_> {
     }
 
     /// The pose the hand must reach to hold `obj` with `grip` when the object's centre is at
-    /// `centre` (its orientation as declared).
+    /// `centre` (its orientation as declared): the task's rule
+    /// ([`crate::scenario::semantics::grasp_pose`]), with the hand joints `hand` at the end.
     fn pose_target(
         &self,
         obj: &SceneObject,
@@ -256,50 +257,14 @@ impl Planner<'_> {
         grip: Grip,
         hand: [f64; 4],
     ) -> Result<PoseTarget, PlanError> {
-        let not_graspable = || PlanError::NotGraspable {
-            object: obj.name.clone(),
-        };
-        let hand_model = &self.sc.robot.hand;
-        match grip {
-            Grip::Cylinder { offset, x7_sign } => {
-                let axis = obj.axis();
-                let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
-                let theta9 = hand_model.grip_theta_from_diameter(aperture)?;
-                Ok(PoseTarget {
-                    x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
-                    z_tar: axis.map(|a| a * x7_sign),
-                    d_ho: hand_model.d_ho(theta9),
-                    hand,
-                    approach: None,
-                })
-            }
-            Grip::Box {
-                face,
-                x7,
-                depth,
-                offset,
-            } => {
-                let half = obj.box_half().ok_or_else(not_graspable)?;
-                let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
-                let theta9 = hand_model.grip_theta_from_diameter(aperture)?;
-                let r = obj.shape.rotation();
-                let world = |v: [f64; 3]| -> [f64; 3] {
-                    std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
-                };
-                let (n, a) = (face.unit(), x7.unit());
-                // The face's centre, `depth` inwards, `offset` along x7 (the box's frame).
-                let local: [f64; 3] =
-                    std::array::from_fn(|k| n[k] * (half[face.axis] - depth) + a[k] * offset);
-                let p = world(local);
-                Ok(PoseTarget {
-                    x_tar: std::array::from_fn(|k| centre[k] + p[k]),
-                    z_tar: world(a),
-                    d_ho: hand_model.d_ho(theta9),
-                    hand,
-                    approach: Some(world(n).map(|v| -v)),
-                })
-            }
-        }
+        let g = crate::scenario::semantics::grasp_pose(&self.sc.robot.hand, obj, centre, grip)?;
+        Ok(PoseTarget {
+            x_tar: g.x_tar,
+            z_tar: g.z_tar,
+            d_ho: g.d_ho,
+            hand,
+            approach: g.approach,
+        })
     }
 }
 
@@ -503,6 +468,8 @@ pub fn plan_with(
     let plan = Plan {
         schema: SCHEMA.to_string(),
         scenario: sc.name.clone(),
+        scenario_file: sc.path.clone(),
+        scenario_sha256: sc.sha256.clone(),
         robot: sc.robot_source.clone(),
         robot_sha256: sc.robot_sha256.clone(),
         table_height: robot.table_height,
@@ -637,13 +604,15 @@ impl Planner<'_> {
     }
 
     /// The hand joints closed on `obj` with `grip`: no spread, each flexion at the grip's
-    /// aperture ([`robot_model::Hand::grip_theta_from_diameter`]).
+    /// aperture ([`crate::scenario::semantics::grasp_pose`]).
     fn grasp_hand(&self, obj: &SceneObject, grip: Grip) -> Result<[f64; 4], PlanError> {
-        let aperture = grip.aperture(obj).ok_or_else(|| PlanError::NotGraspable {
-            object: obj.name.clone(),
-        })?;
-        let theta9 = self.sc.robot.hand.grip_theta_from_diameter(aperture)?;
-        Ok([0.0, theta9, theta9, theta9])
+        let g = crate::scenario::semantics::grasp_pose(
+            &self.sc.robot.hand,
+            obj,
+            obj.shape.centre,
+            grip,
+        )?;
+        Ok([0.0, g.theta9, g.theta9, g.theta9])
     }
 }
 

@@ -19,7 +19,7 @@ use crate::verify::{parse_plan, MalformedPlan, Mov};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use robot_model::{Arm, Robot, Solid, SolidKind};
+use robot_model::{Arm, Robot, SolidKind};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
@@ -382,8 +382,8 @@ fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
 
 /// The outline of a solid's orthogonal projection on the plane of axes `a`, `b`: the exact
 /// ellipse of an ellipsoid, the convex hull of a box's corners or of a cylinder's two rims.
-fn projected_outline(s: &Solid, a: usize, b: usize) -> Vec<(f64, f64)> {
-    let r = s.rotation();
+fn projected_outline(s: &robot_model::PreparedSolid, a: usize, b: usize) -> Vec<(f64, f64)> {
+    let r = s.rotation;
     let world = |q: [f64; 3]| -> (f64, f64) {
         let w = |i: usize| s.centre[i] + r[i][0] * q[0] + r[i][1] * q[1] + r[i][2] * q[2];
         (w(a), w(b))

@@ -25,7 +25,7 @@
 use crate::motion::kin::SPHERE_NAMES;
 use crate::plan::Plan;
 use crate::verify::{parse_plan, Carried, Geometry, MalformedPlan};
-use robot_model::{euler_rotation, Arm, ArmModel, Frame, Robot, N_JOINTS};
+use robot_model::{Arm, ArmModel, Frame, Robot, N_JOINTS};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -703,7 +703,7 @@ pub fn view_data(
                     object: index[name],
                     pose: Pose {
                         c: rp(e.centre),
-                        r: columns(euler_rotation(e.euler[0], e.euler[1], e.euler[2])),
+                        r: columns(e.rotation),
                     },
                     exempt: reason.clone(),
                 })

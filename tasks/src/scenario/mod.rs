@@ -411,8 +411,10 @@ fn solver_spec(t: &toml::Table) -> Result<SolverSpec, (String, String)> {
 pub struct Scenario {
     /// Its name.
     pub name: String,
-    /// Where it came from (for messages).
+    /// Where it came from (for messages; the plan names it as its scenario file).
     pub path: String,
+    /// SHA-256 of the scenario's text ([`crate::files::sha256_hex`]): the plan pins it.
+    pub sha256: String,
     /// The robot.
     pub robot: Robot,
     /// The robot file, resolved against the scenario's folder (`builtin:aros` for the shipped
@@ -646,6 +648,7 @@ impl Scenario {
             start,
             name: raw.name,
             path: path.to_string(),
+            sha256: crate::files::sha256_hex(text.as_bytes()),
             robot,
             robot_source,
             robot_sha256,

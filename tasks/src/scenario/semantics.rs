@@ -164,3 +164,111 @@ pub fn rests_on(held: &robot_model::PreparedSolid, support: &robot_model::Solid)
 /// 104 mm and 25 would be 57 mm; every sphere adds rows against the torso and each obstacle
 /// at each sample. A choice of this project.
 pub const BOX_SPHERES: usize = 16;
+
+/// The pose a hand must reach to hold an object with a grip (issue 25, item 4): where the
+/// grasp point `H + d_HO z7` is, the direction of the hand axis x7, `d_HO` at the grip's
+/// closure, and the direction of z7 where the grip fixes it. The planner's target rows and
+/// `check` both take it from here, from the object and the grip as the scenario declares them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraspPose {
+    /// Where the grasp point must be (mm).
+    pub x_tar: [f64; 3],
+    /// The direction of x7 (unit).
+    pub z_tar: [f64; 3],
+    /// `d_HO(theta_9)` at the grip's closure (mm).
+    pub d_ho: f64,
+    /// The flexion `theta_9` that closes the hand on the object (rad).
+    pub theta9: f64,
+    /// The direction of z7 (unit) for a box's pinch; `None` for a cylinder's side grasp,
+    /// free about the axis.
+    pub approach: Option<[f64; 3]>,
+}
+
+/// Why an object cannot be held with a grip.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GripFault {
+    /// The grip is not for the object's shape.
+    #[error("object `{object}` is neither a cylinder nor a box, or not the shape its grip is for: it cannot be grasped")]
+    Shape {
+        /// The object.
+        object: String,
+    },
+    /// The hand cannot close on it.
+    #[error("object `{object}`: {source}")]
+    Hand {
+        /// The object.
+        object: String,
+        /// The hand model's reason.
+        source: robot_model::GripError,
+    },
+}
+
+/// The pose that holds `obj` with `grip` when the object's centre is at `centre` (its
+/// orientation as declared): for a cylinder's side grasp, the grasp point on the axis at the
+/// grip's offset and x7 along (or against) the axis; for a box's pinch, the face's centre
+/// moved `depth` inwards and `offset` along x7, x7 along the named box axis and z7 into the
+/// face. `d_HO` is the hand's at the flexion that closes on the grip's aperture.
+pub fn grasp_pose(
+    hand: &robot_model::Hand,
+    obj: &crate::scenario::SceneObject,
+    centre: [f64; 3],
+    grip: crate::scenario::Grip,
+) -> Result<GraspPose, GripFault> {
+    use crate::scenario::Grip;
+    let shape = || GripFault::Shape {
+        object: obj.name.clone(),
+    };
+    let aperture = grip.aperture(obj).ok_or_else(shape)?;
+    let theta9 = hand
+        .grip_theta_from_diameter(aperture)
+        .map_err(|source| GripFault::Hand {
+            object: obj.name.clone(),
+            source,
+        })?;
+    let d_ho = hand.d_ho(theta9);
+    match grip {
+        Grip::Cylinder { offset, x7_sign } => {
+            let axis = obj.axis();
+            Ok(GraspPose {
+                x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
+                z_tar: axis.map(|a| a * x7_sign),
+                d_ho,
+                theta9,
+                approach: None,
+            })
+        }
+        Grip::Box {
+            face,
+            x7,
+            depth,
+            offset,
+        } => {
+            let half = obj.box_half().ok_or_else(shape)?;
+            let r = obj.shape.rotation();
+            let world = |v: [f64; 3]| -> [f64; 3] {
+                std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
+            };
+            let (n, a) = (face.unit(), x7.unit());
+            // The face's centre, `depth` inwards, `offset` along x7 (the box's frame).
+            let local: [f64; 3] =
+                std::array::from_fn(|k| n[k] * (half[face.axis] - depth) + a[k] * offset);
+            let p = world(local);
+            Ok(GraspPose {
+                x_tar: std::array::from_fn(|k| centre[k] + p[k]),
+                z_tar: world(a),
+                d_ho,
+                theta9,
+                approach: Some(world(n).map(|v| -v)),
+            })
+        }
+    }
+}
+
+impl From<GripFault> for crate::error::PlanError {
+    fn from(e: GripFault) -> Self {
+        match e {
+            GripFault::Shape { object } => crate::error::PlanError::NotGraspable { object },
+            GripFault::Hand { source, .. } => crate::error::PlanError::Grip(source),
+        }
+    }
+}

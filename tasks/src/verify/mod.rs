@@ -48,6 +48,7 @@ use crate::plan::Plan;
 use crate::scenario::semantics::{
     ContactSchedule, FIRST_FINGER_SPHERE, HELD_TOGETHER, HELD_TOGETHER_AXIS,
 };
+use crate::scenario::Scenario;
 use robot_model::convex::{clearance as convex_clearance, Ball, Convex, Shadow, TorsoSection};
 use robot_model::distance::point_ellipsoid;
 use robot_model::rest::torso_clearance;
@@ -77,6 +78,83 @@ pub const SAMPLE_HAND_TOLERANCE: f64 = 1e-6;
 mod validate;
 
 pub use validate::MalformedPlan;
+pub mod task;
+
+/// Why the scenario of a plan cannot be had (issue 25).
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioPinError {
+    /// The plan names no scenario.
+    #[error("plan `{plan}` does not pin the scenario it was made from (no `scenario_file` / `scenario_sha256`): check derives the task from the scenario; plan it again")]
+    Missing {
+        /// The plan file.
+        plan: std::path::PathBuf,
+    },
+    /// The scenario cannot be read or is not valid.
+    #[error("plan `{plan}`: scenario `{scenario}`: {message}")]
+    Scenario {
+        /// The plan file.
+        plan: std::path::PathBuf,
+        /// The scenario file.
+        scenario: std::path::PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The scenario is not the one the plan was made from.
+    #[error("plan `{plan}` was made from the scenario of SHA-256 {recorded}, but `{scenario}` has SHA-256 {found}: the plan is not checked against another scenario")]
+    Hash {
+        /// The plan file.
+        plan: std::path::PathBuf,
+        /// The scenario file.
+        scenario: std::path::PathBuf,
+        /// The hash the plan records.
+        recorded: String,
+        /// The hash of the file found.
+        found: String,
+    },
+}
+
+/// The scenario a plan was made from: `given`, else the plan's `scenario_file` resolved
+/// against the folder of the plan file `plan_path`; its text must have the plan's
+/// `scenario_sha256` (and its robot the plan's `robot_sha256`, which [`check_plan`] compares).
+pub fn plan_scenario(
+    plan: &Plan,
+    plan_path: &std::path::Path,
+    given: Option<&std::path::Path>,
+) -> Result<Scenario, ScenarioPinError> {
+    if plan.scenario_sha256.is_empty() || (plan.scenario_file.is_empty() && given.is_none()) {
+        return Err(ScenarioPinError::Missing {
+            plan: plan_path.to_path_buf(),
+        });
+    }
+    let file = match given {
+        Some(g) => g.to_path_buf(),
+        None => {
+            let dir = match plan_path.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => std::path::PathBuf::from("."),
+            };
+            dir.join(&plan.scenario_file)
+        }
+    };
+    let fail = |message: String| ScenarioPinError::Scenario {
+        plan: plan_path.to_path_buf(),
+        scenario: file.clone(),
+        message,
+    };
+    let text = crate::files::read_bounded(&file, crate::files::SCENARIO_FILE_LIMIT, "a scenario")
+        .map_err(|e| fail(format!("cannot read it: {e}")))?;
+    let found = crate::files::sha256_hex(text.as_bytes());
+    if found != plan.scenario_sha256 {
+        return Err(ScenarioPinError::Hash {
+            plan: plan_path.to_path_buf(),
+            scenario: file,
+            recorded: plan.scenario_sha256.clone(),
+            found,
+        });
+    }
+    Scenario::from_str_at(&text, &file.display().to_string(), file.parent())
+        .map_err(|e| fail(e.to_string()))
+}
 pub(crate) use validate::{parse_plan, Carried, Mov};
 
 /// What a violation is about.
@@ -99,6 +177,10 @@ pub enum ViolationKind {
     /// The sequence does not hold together (continuity, holding, statuses, scenes); amount:
     /// the difference where there is one (rad or mm, as the text says), else 0.
     Sequence,
+    /// What the plan says of the task differs from what the scenario and the robot define
+    /// (issue 25): a kind, an object, a target, a held object, an exemption, the scene, a
+    /// setting; `check` judges by the scenario's. Amount: the difference where there is one.
+    Task,
 }
 
 impl ViolationKind {
@@ -108,7 +190,7 @@ impl ViolationKind {
             ViolationKind::JointLimit | ViolationKind::SampleJoint => "rad",
             ViolationKind::TargetOrientation => "deg",
             ViolationKind::SampleTime => "s",
-            ViolationKind::Sequence => "",
+            ViolationKind::Sequence | ViolationKind::Task => "",
             _ => "mm",
         }
     }
@@ -255,35 +337,103 @@ const JOINT_NAMES: [&str; N_JOINTS] = [
     "flexion_3",
 ];
 
-/// Checks a plan on its own (see the module's documentation). Never panics: a plan with wrong
-/// vector lengths, non-finite numbers or unknown names is a [`MalformedPlan`].
-pub fn check_plan(plan: &Plan, robot: &Robot) -> Result<CheckReport, MalformedPlan> {
+/// Checks a plan against the scenario it was made from (see the module's documentation): the
+/// plan must pin `sc` (`scenario_sha256`) and its robot (`robot_sha256`); the task is the
+/// scenario's ([`task::derive`]), the robot `sc.robot`. Never panics: a plan with wrong vector
+/// lengths, non-finite numbers or unknown names, or of another scenario, is a [`MalformedPlan`].
+pub fn check_plan(plan: &Plan, sc: &Scenario) -> Result<CheckReport, MalformedPlan> {
+    if plan.scenario_sha256.is_empty() {
+        return Err(MalformedPlan {
+            field: "scenario_sha256".into(),
+            problem: "is missing: the plan does not pin the scenario it was made from, and check derives the task from it".into(),
+        });
+    }
+    if plan.scenario_sha256 != sc.sha256 {
+        return Err(MalformedPlan {
+            field: "scenario_sha256".into(),
+            problem: format!(
+                "is {}, but the scenario `{}` has SHA-256 {}: the plan is not checked against another scenario",
+                plan.scenario_sha256, sc.path, sc.sha256
+            ),
+        });
+    }
+    if plan.robot_sha256 != sc.robot_sha256 {
+        return Err(MalformedPlan {
+            field: "robot_sha256".into(),
+            problem: format!(
+                "is {}, but the scenario's robot `{}` has SHA-256 {}",
+                plan.robot_sha256, sc.robot_source, sc.robot_sha256
+            ),
+        });
+    }
+    let mut movs = parse_plan(plan)?;
+    let task = task::derive(plan, &mut movs, sc);
+    let s = &sc.settings;
+    let rules = Rules {
+        robot: &sc.robot,
+        table: sc.robot.table_height,
+        n_t: s.n_t,
+        target_clearance: &s.target_clearance,
+        start: Some(&sc.start),
+    };
+    judge(plan, &movs, &rules, task)
+}
+
+/// Checks a plan against the task as the plan itself states it: its `table_height`,
+/// settings, scenes, exemptions, held objects and targets, with `robot`. This is not a verdict
+/// on a plan (`bimanual check` and `bimanual plan` use [`check_plan`], which replaces every
+/// one of those by the scenario's): it measures a plan's geometry where no scenario exists,
+/// e.g. a plan written by hand to test the measures themselves.
+pub fn check_stated(plan: &Plan, robot: &Robot) -> Result<CheckReport, MalformedPlan> {
     let movs = parse_plan(plan)?;
-    let n = REFINE * plan.settings.n_t;
+    let rules = Rules {
+        robot,
+        table: plan.table_height,
+        n_t: plan.settings.n_t,
+        target_clearance: &plan.settings.target_clearance,
+        start: None,
+    };
+    judge(plan, &movs, &rules, Vec::new())
+}
+
+/// What a plan is judged by.
+struct Rules<'a> {
+    robot: &'a Robot,
+    /// The table top's height (mm).
+    table: f64,
+    /// The planning resolution.
+    n_t: usize,
+    /// The contact schedule's approach clearances.
+    target_clearance: &'a [(f64, f64)],
+    /// The arms' start postures, where known.
+    start: Option<&'a [[f64; N_JOINTS]; 2]>,
+}
+
+fn judge(
+    plan: &Plan,
+    movs: &[Mov],
+    rules: &Rules<'_>,
+    violations: Vec<Violation>,
+) -> Result<CheckReport, MalformedPlan> {
+    let n = REFINE * rules.n_t;
     let mut report = CheckReport {
         refine: REFINE,
         movements: Vec::new(),
-        violations: Vec::new(),
+        violations,
     };
     report
         .violations
-        .extend(check_sequence(plan, &movs, robot)?);
+        .extend(check_sequence(plan, movs, rules.start)?);
     for (k, mov) in movs.iter().enumerate() {
-        let (res, v) = check_movement(
-            mov,
-            robot,
-            plan.table_height,
-            n,
-            &plan.settings.target_clearance,
-        );
+        let (res, v) = check_movement(mov, rules.robot, rules.table, n, rules.target_clearance);
         report.movements.push(res);
         report.violations.extend(v);
         report.violations.extend(check_samples(
             k,
             &plan.movements[k],
             mov,
-            robot,
-            plan.settings.n_t,
+            rules.robot,
+            rules.n_t,
         )?);
     }
     Ok(report)
@@ -449,14 +599,14 @@ const SUCCESS: [&str; 3] = ["optimal", "acceptable", "feasible"];
 pub const CONTINUITY_TOLERANCE: f64 = 1e-9;
 
 /// The sequence as a whole (issue 12, item 4): at least one movement, indices 1, 2, ... in
-/// order, every problem solved, each movement starting where that arm's previous one ended,
-/// the idle posture the other arm's last posture, segments one after another, objects carried
-/// only after they were grasped (with the same spheres) and never dropped, each movement's scene
-/// the plan's scene less what is held, a placed object where its hand left it.
+/// order, every problem solved, each arm starting at the scenario's start posture and each
+/// movement where that arm's previous one ended, the idle posture the other arm's last
+/// posture, segments one after another. What each movement does to the objects, and so the
+/// scene and what each hand holds, is the scenario's ([`task::derive`]).
 fn check_sequence(
     plan: &Plan,
     movs: &[Mov],
-    robot: &Robot,
+    start: Option<&[[f64; N_JOINTS]; 2]>,
 ) -> Result<Vec<Violation>, MalformedPlan> {
     if plan.movements.is_empty() {
         return Err(MalformedPlan {
@@ -509,18 +659,17 @@ fn check_sequence(
             .fold((0, 0.0), |w, d| if !(d.1 <= w.1) { d } else { w })
     };
     let slot = |a: Arm| usize::from(a == Arm::Left);
-    let mut posture: [Option<([f64; N_JOINTS], usize)>; 2] = [None, None];
-    // Object -> arms holding it, with the spheres seen first (None until a movement carries it).
-    type Holds = Vec<(Arm, Option<Carried>)>;
-    let mut holds: std::collections::BTreeMap<String, Holds> = Default::default();
-    let mut placed: std::collections::BTreeMap<String, [f64; 3]> = Default::default();
-    let same_spheres = |a: &Carried, b: &Carried| {
-        a.local.len() == b.local.len()
-            && (a.radius - b.radius).abs() <= SAMPLE_HAND_TOLERANCE
-            && a.local
-                .iter()
-                .zip(&b.local)
-                .all(|(p, q)| (0..3).all(|i| (p[i] - q[i]).abs() <= SAMPLE_HAND_TOLERANCE))
+    let whence = |a: Arm, j: usize| {
+        if j == 0 {
+            format!("the {} arm's start posture in the scenario", a.key())
+        } else {
+            format!("where the {} arm's movement {j} ended", a.key())
+        }
+    };
+    // The scenario's start postures (movement 0).
+    let mut posture: [Option<([f64; N_JOINTS], usize)>; 2] = match start {
+        Some(s) => [Some((s[0], 0)), Some((s[1], 0))],
+        None => [None, None],
     };
     for (k, (m, mov)) in plan.movements.iter().zip(movs).enumerate() {
         let f = format!("movements[{k}]");
@@ -561,8 +710,9 @@ fn check_sequence(
                 fault(
                     ix,
                     format!(
-                        "{f}.segments[0].theta0 is not where the {} arm's movement {} ended: {} differs by {d:.3e} rad",
-                        a.key(), j, JOINT_NAMES[joint]
+                        "{f}.segments[0].theta0 is not {}: {} differs by {d:.3e} rad",
+                        whence(a, j),
+                        JOINT_NAMES[joint]
                     ),
                     d,
                 );
@@ -575,8 +725,9 @@ fn check_sequence(
                     fault(
                         ix,
                         format!(
-                            "{f}.idle_posture is not where the {} arm's movement {} ended: {} differs by {d:.3e} rad",
-                            b.key(), j, JOINT_NAMES[joint]
+                            "{f}.idle_posture is not {}: {} differs by {d:.3e} rad",
+                            whence(b, j),
+                            JOINT_NAMES[joint]
                         ),
                         d,
                     );
@@ -642,199 +793,6 @@ fn check_sequence(
                     ),
                     0.0,
                 );
-            }
-        }
-        // The scene: the plan's scene less what is held, placed objects where they were left.
-        #[allow(clippy::type_complexity)]
-        let mut expected: Vec<(String, [f64; 3], (&str, [f64; 3]), [f64; 3])> = Vec::new();
-        for o in &plan.scene {
-            if holds.get(&o.name).is_some_and(|h| !h.is_empty()) {
-                continue;
-            }
-            let centre = placed.get(&o.name).copied().unwrap_or(o.centre);
-            expected.push((o.name.clone(), centre, (&o.shape, o.half_extents), o.euler));
-        }
-        for (name, centre, semi, euler) in &expected {
-            match m.scene.iter().find(|o| &o.name == name) {
-                None => fault(
-                    ix,
-                    format!("{f}.scene lacks `{name}` (in the plan's scene, held by no hand)"),
-                    0.0,
-                ),
-                Some(o) => {
-                    let off = (0..3)
-                        .map(|i| (o.centre[i] - centre[i]).powi(2))
-                        .sum::<f64>()
-                        .sqrt();
-                    let tol = if placed.contains_key(name) {
-                        POSITION_TOLERANCE
-                    } else {
-                        SAMPLE_HAND_TOLERANCE
-                    };
-                    if !(off <= tol) {
-                        fault(ix, format!("{f}.scene: `{name}` is {off:.3} mm from where the plan puts it (tolerance {tol} mm)"), off);
-                    }
-                    if o.shape != semi.0
-                        || (0..3).any(|i| {
-                            !((o.half_extents[i] - semi.1[i]).abs() <= 1e-9
-                                && (o.euler[i] - euler[i]).abs() <= 1e-12)
-                        })
-                    {
-                        fault(ix, format!("{f}.scene: `{name}` has another shape, other half-extents or other angles than in the plan's scene"), 0.0);
-                    }
-                }
-            }
-        }
-        for o in &m.scene {
-            if !expected.iter().any(|e| e.0 == o.name) {
-                let why = if plan.scene.iter().any(|s| s.name == o.name) {
-                    "held by a hand"
-                } else {
-                    "not in the plan's scene"
-                };
-                fault(ix, format!("{f}.scene has `{}`, {why}", o.name), 0.0);
-            }
-        }
-        // Holding: what each hand carries is what it grasped.
-        let held_by =
-            |holds: &std::collections::BTreeMap<String, Holds>, arm: Arm| -> Vec<String> {
-                holds
-                    .iter()
-                    .filter(|(_, h)| h.iter().any(|(x, _)| *x == arm))
-                    .map(|(n, _)| n.clone())
-                    .collect()
-            };
-        let releasing = m.kind == "return_home";
-        for (field, arm, carried) in [
-            ("carried", a, &mov.carried),
-            ("idle_carried", b, &mov.idle_carried),
-        ] {
-            let held = held_by(&holds, arm);
-            match carried {
-                Some(c) => match holds.get_mut(&c.name).and_then(|h| h.iter_mut().find(|(x, _)| *x == arm)) {
-                    None => fault(ix, format!("{f}.{field}: the {} hand carries `{}`, which it never grasped", arm.key(), c.name), 0.0),
-                    Some((_, seen)) => match seen {
-                        None => *seen = Some(c.clone()),
-                        Some(s) if !same_spheres(s, c) => fault(ix, format!("{f}.{field}: `{}` is not held as before (its spheres in the hand moved)", c.name), 0.0),
-                        Some(_) => {}
-                    },
-                },
-                None => {
-                    if let Some(name) = held.first() {
-                        if !(releasing && arm == a) {
-                            fault(ix, format!("{f}.{field} is empty, but the {} hand holds `{name}`", arm.key()), 0.0);
-                        }
-                    }
-                }
-            }
-        }
-        // What the movement does to the holdings.
-        let object = m.object.clone();
-        match m.kind.as_str() {
-            // A reach of both hands (issue 16): each hand grasps its own goal.
-            "reach_to_grasp" => {
-                let mut goals = vec![(a, "object", object)];
-                if mov.second.is_some() {
-                    goals.push((b, "second.object", mov.second_object.clone()));
-                }
-                for (arm, field, object) in goals {
-                    match object {
-                        Some(o) if plan.scene.iter().any(|s| s.name == o) => {
-                            let h = holds.entry(o.clone()).or_default();
-                            if h.iter().any(|(x, _)| *x == arm) {
-                                fault(ix, format!("{f}: the {} hand grasps `{o}`, which it holds already", arm.key()), 0.0);
-                            } else {
-                                h.push((arm, None));
-                            }
-                        }
-                        Some(o) => fault(ix, format!("{f}.{field} `{o}` is not in the plan's scene"), 0.0),
-                        None => fault(ix, format!("{f}.{field} is missing for a reach_to_grasp"), 0.0),
-                    }
-                }
-            }
-            "transport" | "transport_place" => {
-                let held = held_by(&holds, a);
-                match &object {
-                    Some(o) if held.contains(o) => {}
-                    Some(o) => fault(ix, format!("{f}: the {} hand carries `{o}`, which it does not hold", a.key()), 0.0),
-                    None => fault(ix, format!("{f}.object is missing for a {}", m.kind), 0.0),
-                }
-                if m.kind == "transport_place" {
-                    if let (Some(o), Some(c)) = (&object, &mov.carried) {
-                        let last = mov.segs[mov.segs.len() - 1].posture(1.0);
-                        let f7 = robot.arm(a).forward(&last).frames[7];
-                        let n = c.local.len().max(1) as f64;
-                        let centre: [f64; 3] = std::array::from_fn(|i| {
-                            c.local.iter().map(|p| f7.apply_f64(*p)[i]).sum::<f64>() / n
-                        });
-                        placed.insert(o.clone(), centre);
-                        holds.remove(o);
-                    }
-                }
-            }
-            "return_home" => {
-                for o in held_by(&holds, a) {
-                    let h = holds.get_mut(&o).map(|h| {
-                        h.retain(|(x, _)| *x != a);
-                        h.len()
-                    });
-                    if h == Some(0) {
-                        fault(ix, format!("{f}: the {} hand lets go of `{o}`, which no other hand holds", a.key()), 0.0);
-                        holds.remove(&o);
-                    }
-                }
-            }
-            // Both arms (issue 16): the second arm carries the object that the first grasps.
-            "hand_over" if mov.second.is_some() => match object {
-                Some(o) => {
-                    let h = holds.entry(o.clone()).or_default();
-                    if !h.iter().any(|(x, _)| *x == b) {
-                        fault(ix, format!("{f}: the {} hand hands over `{o}`, which it does not hold", b.key()), 0.0);
-                    }
-                    if h.iter().any(|(x, _)| *x == a) {
-                        fault(ix, format!("{f}: the {} hand receives `{o}`, which it holds already", a.key()), 0.0);
-                    } else {
-                        h.push((a, None));
-                    }
-                }
-                None => fault(ix, format!("{f}.object is missing for a hand_over"), 0.0),
-            },
-            "hand_over" => fault(ix, format!("{f}: a hand_over moves both arms and has `second`"), 0.0),
-            other => fault(ix, format!("{f}.kind `{other}` is not one of reach_to_grasp, transport, transport_place, return_home, hand_over"), 0.0),
-        }
-        if !matches!(
-            m.kind.as_str(),
-            "hand_over" | "transport" | "reach_to_grasp"
-        ) && mov.second.is_some()
-        {
-            fault(
-                ix,
-                format!(
-                    "{f}.second: only a reach_to_grasp, a hand_over or a transport moves both arms"
-                ),
-                0.0,
-            );
-        }
-        if m.kind != "reach_to_grasp" && mov.second_object.is_some() {
-            fault(
-                ix,
-                format!("{f}.second.object: only a reach_to_grasp of both arms names the second hand's object"),
-                0.0,
-            );
-        }
-        // Both hands carry it together: the second hand holds it too.
-        if m.kind == "transport" && mov.second.is_some() {
-            if let Some(o) = &m.object {
-                if !held_by(&holds, b).contains(o) {
-                    fault(
-                        ix,
-                        format!(
-                            "{f}: the {} hand carries `{o}` with the other, but does not hold it",
-                            b.key()
-                        ),
-                        0.0,
-                    );
-                }
             }
         }
         let end = mov.segs[mov.segs.len() - 1].thetaf;
@@ -924,7 +882,7 @@ fn grasped_in_scene(mov: &Mov, object: Option<&str>) -> Option<(String, Prepared
     mov.scene
         .iter()
         .find(|(name, _, reason)| name == object && reason.as_deref() == Some("grasped"))
-        .map(|(name, e, _)| (name.clone(), e.prepared()))
+        .map(|(name, e, _)| (name.clone(), e.clone()))
 }
 
 /// A body that moves with an arm at a sample: one of its spheres, or the cylinder it holds.
@@ -1067,7 +1025,7 @@ impl<'a> Geometry<'a> {
             scene: mov
                 .scene
                 .iter()
-                .map(|(name, e, r)| (name.as_str(), e.prepared(), r.as_deref()))
+                .map(|(name, e, r)| (name.as_str(), e.clone(), r.as_deref()))
                 .collect(),
             idle,
             idle_object_exempt,
@@ -1736,8 +1694,8 @@ impl fmt::Display for CheckReport {
         }
         writeln!(f, "FAILED: {} violation(s)", self.violations.len())?;
         for v in &self.violations {
-            if v.kind == ViolationKind::Sequence {
-                writeln!(f, "  movement {}: Sequence: {}", v.movement, v.what)?;
+            if matches!(v.kind, ViolationKind::Sequence | ViolationKind::Task) {
+                writeln!(f, "  movement {}: {:?}: {}", v.movement, v.kind, v.what)?;
                 continue;
             }
             writeln!(

@@ -54,7 +54,7 @@ fn posture(field: &str, v: &[f64]) -> Result<[f64; N_JOINTS], MalformedPlan> {
 
 /// A validated target pose.
 #[derive(Clone, Debug)]
-pub(crate) struct Target {
+pub struct Target {
     pub x_tar: [f64; 3],
     /// Unit.
     pub z_tar: [f64; 3],
@@ -65,7 +65,7 @@ pub(crate) struct Target {
 
 /// A validated segment.
 #[derive(Clone, Debug)]
-pub(crate) struct Seg {
+pub struct Seg {
     pub t_start: f64,
     pub td: f64,
     pub tb: f64,
@@ -146,7 +146,7 @@ impl Seg {
 
 /// A validated carried object.
 #[derive(Clone, Debug)]
-pub(crate) struct Carried {
+pub struct Carried {
     pub name: String,
     pub local: Vec<[f64; 3]>,
     pub radius: f64,
@@ -267,7 +267,7 @@ fn parse_arm(f: &str, s: &str) -> Result<Arm, MalformedPlan> {
 
 /// A validated movement.
 #[derive(Clone, Debug)]
-pub(crate) struct Mov {
+pub struct Mov {
     pub index: usize,
     pub name: String,
     pub arm: Arm,
@@ -280,7 +280,7 @@ pub(crate) struct Mov {
     pub idle_carried_reason: Option<String>,
     /// Scene objects with their exemption (`grasped`, `support`) if any; `carried` ones are
     /// left out.
-    pub scene: Vec<(String, Solid, Option<String>)>,
+    pub scene: Vec<(String, PreparedSolid, Option<String>)>,
     /// A movement of both arms (issue 16): the segments of the second moving arm (the
     /// "idle" one of the fields above, whose `idle` posture is then its start).
     pub second: Option<Vec<Seg>>,
@@ -379,7 +379,7 @@ impl Mov {
                 centre,
                 euler,
             };
-            scene.push((obj.name.clone(), shape, reason));
+            scene.push((obj.name.clone(), shape.prepared(), reason));
         }
         Ok(Self {
             index: m.index,

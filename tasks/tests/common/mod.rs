@@ -112,6 +112,9 @@ pub fn plan(delta: [f64; 4], thetab: Option<[f64; 4]>) -> Plan {
     Plan {
         schema: SCHEMA.into(),
         scenario: "synthetic".into(),
+        // No scenario: `check` refuses it; `check_stated` measures it.
+        scenario_file: String::new(),
+        scenario_sha256: String::new(),
         robot: "builtin:aros".into(),
         robot_sha256: tasks::files::sha256_hex(robot_model::AROS_TOML.as_bytes()),
         table_height: robot.table_height,

@@ -44,11 +44,12 @@ fn problems(p: &mut Planner<'_>, m: &mut OneArm<'_>, world: &mut World) -> Resul
     }
     // During the movement the hand holds nothing; the other hand holds what it let go.
     m.carried = None;
-    m.idle_carried = released.first().and_then(|&i| {
-        world
+    // (Nothing released: the other hand keeps what it holds, as in any movement.)
+    if let Some(&i) = released.first() {
+        m.idle_carried = world
             .hold(i, other(arm))
-            .map(|h| carried_out(&world.objects[i].object.name, h))
-    });
+            .map(|h| carried_out(&world.objects[i].object.name, h));
+    }
     let (xb, row) = p.solve_bounce(&format!("P{index}b"), &setting, &thetaf, true, tc.as_ref())?;
     m.problems.push(row);
     m.segments
