@@ -1,4 +1,8 @@
-//! Checking a plan on its own ([`check_plan`]): every segment is resampled at [`REFINE`] times
+//! Checking a plan against the scenario it pins ([`check_plan`]): the task (the table, the
+//! scene, what each hand holds, the exemptions below, every target, the settings) is
+//! re-derived from the scenario and the robot by [`task::derive`] and replaces what the plan
+//! says of it, every difference a [`ViolationKind::Task`] violation (issue 25). Then every
+//! segment is resampled at [`REFINE`] times
 //! the planner's time resolution (`REFINE * n_t` steps per segment, from the segment's own
 //! `theta0`, `thetaf`, `thetab`, `td`, `tb`) and checked with exact geometry:
 //!
@@ -10,8 +14,8 @@
 //!   the cylinder it carries, and at every sample also the idle arm and the cylinder it holds
 //!   (at rest at `idle_posture`; against the torso, the table and the scene, but an object it
 //!   has just `placed`), against the torso (exact distance to the elliptic cylinder's boundary
-//!   in the xy-plane, minus the radius), the table (`z - r - h_table`, with the plan's
-//!   `table_height`), every object of `movement.scene` (the exact distance to the declared
+//!   in the xy-plane, minus the radius), the table (`z - r - h_table`, with the
+//!   robot's `table_height`), every object of the movement's scene (the exact distance to the declared
 //!   cylinder, box or ellipsoid, [`robot_model::PreparedSolid::exact_clearance`]: issue 11)
 //!   and the idle arm's spheres and held cylinder. A held object is its cylinder
 //!   (`carried.cylinder` placed by frame 7), measured by [`robot_model::convex`]: exactly
@@ -21,7 +25,8 @@
 //!   the 3D view; each movement also gives its smallest clearance with held objects as the
 //!   planner's covering spheres (`carried.local_centres`, `model_min_clearance`).
 //!
-//! Exemptions (`movement.exempt`), as narrow as the contact: a `carried` object is never an
+//! Exemptions (derived from the movement's kind; the plan's `movement.exempt` is compared), as
+//! narrow as the contact: a `carried` object is never an
 //! obstacle (it moves with the hand); a `support` object is not an obstacle of the carried
 //! object's spheres (the arm's spheres are checked against it); an object the idle hand has
 //! just `placed` is not an obstacle of that hand. The object a movement grasps (`grasped`: in
