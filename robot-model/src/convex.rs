@@ -536,3 +536,216 @@ pub fn lowest_point(s: &crate::PreparedSolid) -> [f64; 3] {
         }
     }
 }
+
+/// A translation that separates two overlapping convex bodies: moving `a` by `depth` along
+/// the unit `direction` leaves it touching `b` (issue 24: how far an object is inside another
+/// and which way it comes out, for the scene's refusals).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Escape {
+    /// How far (mm): an upper bound of the penetration depth, and the depth itself where the
+    /// shortest way out is along one of the directions tried exactly (a box's face normal or
+    /// a cross product of two boxes' edges, a cylinder's axis, the world's axes). At most 0
+    /// when the bodies do not overlap along `direction`.
+    pub depth: f64,
+    /// Which way (unit).
+    pub direction: [f64; 3],
+}
+
+/// How far `a` must move along the unit `u` to leave `b`: `h_B(u) + h_A(-u)`, the overlap of
+/// their projections on `u` (at most 0 when `u` separates them).
+fn overlap_along(a: &dyn Convex, b: &dyn Convex, u: [f64; 3]) -> f64 {
+    dot(b.support(u), u) - dot(a.support([-u[0], -u[1], -u[2]]), u)
+}
+
+fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
+    let n = norm(v);
+    (n > 1e-12 && n.is_finite()).then(|| v.map(|x| x / n))
+}
+
+/// Directions spread evenly over the unit sphere (a Fibonacci lattice), or over the unit
+/// circle of the xy-plane when `planar`.
+fn spread_directions(n: usize, planar: bool) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            if planar {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                [a.cos(), a.sin(), 0.0]
+            } else {
+                let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let a = golden * i as f64;
+                [r * a.cos(), r * a.sin(), z]
+            }
+        })
+        .collect()
+}
+
+/// The shortest translation of `a` out of `b` found among `candidates` (any length; zero ones
+/// are skipped), the world's axes and an even spread of directions, refined by a pattern
+/// search on the sphere (on the circle of the xy-plane when `planar`: a [`Shadow`] against
+/// the [`TorsoSection`]). The penetration depth is the least over all unit `u` of
+/// `h_B(u) + h_A(-u)` (the distance from the origin to the boundary of `B - A`), so the answer
+/// is an upper bound of it, exact when the best direction is among the candidates, and its
+/// translation does separate the bodies. Cheap: a few thousand support evaluations.
+pub fn escape(a: &dyn Convex, b: &dyn Convex, candidates: &[[f64; 3]], planar: bool) -> Escape {
+    let flat = |v: [f64; 3]| if planar { [v[0], v[1], 0.0] } else { v };
+    let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut dirs: Vec<[f64; 3]> = Vec::new();
+    for v in candidates.iter().chain(&axes) {
+        if let Some(u) = unit(flat(*v)) {
+            dirs.push(u);
+            dirs.push(u.map(|x| -x));
+        }
+    }
+    let exact = dirs.len();
+    dirs.extend(spread_directions(if planar { 360 } else { 512 }, planar));
+    let mut best = Escape {
+        depth: f64::INFINITY,
+        direction: [0.0, 0.0, 1.0],
+    };
+    let mut scored: Vec<(f64, [f64; 3], bool)> = dirs
+        .iter()
+        .enumerate()
+        .map(|(i, &u)| (overlap_along(a, b, u), u, i < exact))
+        .filter(|(d, _, _)| d.is_finite())
+        .collect();
+    scored.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // Refine the few best directions: a pattern search on the sphere (eight ways round, so
+    // that it follows a ridge where a box's edge or corner makes one), then the normal of the
+    // contact that the move found makes (GJK's nearest points once moved a hair further),
+    // which is the way out itself where that move is the shortest.
+    for &(d, u, _) in scored.iter().take(4) {
+        let (mut d, mut u) = (d, u);
+        for _ in 0..4 {
+            let mut step = 0.05;
+            while step > 1e-8 {
+                let (t1, t2) = tangents(u, planar);
+                let ways: Vec<[f64; 3]> = match (t1, t2) {
+                    (Some(t1), Some(t2)) => (0..8)
+                        .map(|i| {
+                            let a = std::f64::consts::FRAC_PI_4 * i as f64;
+                            std::array::from_fn(|k| a.cos() * t1[k] + a.sin() * t2[k])
+                        })
+                        .collect(),
+                    (Some(t1), None) => vec![t1, t1.map(|x| -x)],
+                    _ => vec![],
+                };
+                let mut moved = false;
+                for t in ways {
+                    let Some(v) = unit(flat(std::array::from_fn(|k| u[k] + step * t[k]))) else {
+                        continue;
+                    };
+                    let dv = overlap_along(a, b, v);
+                    if dv < d {
+                        (d, u) = (dv, v);
+                        moved = true;
+                    }
+                }
+                if !moved {
+                    step *= 0.5;
+                }
+            }
+            let Some(v) = contact_normal(a, b, u, d, planar) else {
+                break;
+            };
+            let dv = overlap_along(a, b, v);
+            if dv < d - 1e-12 {
+                (d, u) = (dv, v);
+            } else {
+                break;
+            }
+        }
+        if d < best.depth {
+            best = Escape {
+                depth: d,
+                direction: u,
+            };
+        }
+    }
+    best
+}
+
+/// `a` moved along `u` a hair beyond `depth` (out of `b`): the unit direction from `b`'s
+/// nearest point to `a`'s, the normal of the contact that move makes.
+fn contact_normal(
+    a: &dyn Convex,
+    b: &dyn Convex,
+    u: [f64; 3],
+    depth: f64,
+    planar: bool,
+) -> Option<[f64; 3]> {
+    struct Moved<'a> {
+        body: &'a dyn Convex,
+        by: [f64; 3],
+    }
+    impl Convex for Moved<'_> {
+        fn support(&self, d: [f64; 3]) -> [f64; 3] {
+            let p = self.body.support(d);
+            std::array::from_fn(|k| p[k] + self.by[k])
+        }
+        fn sd(&self, p: [f64; 3]) -> f64 {
+            self.body.sd(std::array::from_fn(|k| p[k] - self.by[k]))
+        }
+        fn samples(&self) -> Vec<[f64; 3]> {
+            self.body
+                .samples()
+                .into_iter()
+                .map(|p| std::array::from_fn(|k| p[k] + self.by[k]))
+                .collect()
+        }
+    }
+    let hair = 1e-3 * (1.0 + depth.abs());
+    let moved = Moved {
+        body: a,
+        by: u.map(|x| x * (depth + hair)),
+    };
+    let s = clearance(&moved, b);
+    if s.overlap {
+        return None;
+    }
+    let n = sub(s.a, s.b);
+    unit(if planar { [n[0], n[1], 0.0] } else { n })
+}
+
+/// Two unit vectors orthogonal to the unit `u` and to each other (one, in the xy-plane, when
+/// `planar`).
+fn tangents(u: [f64; 3], planar: bool) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
+    if planar {
+        return (unit([-u[1], u[0], 0.0]), None);
+    }
+    let helper = if u[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let t1 = unit(cross(u, helper));
+    let t2 = t1.and_then(|t| unit(cross(u, t)));
+    (t1, t2)
+}
+
+/// The directions along which two solids' shortest separation often lies, for [`escape`]:
+/// each solid's axes, the cross products of the axes of one with those of the other (the
+/// edge directions of two boxes), the line between their centres and, for a cylinder, that
+/// line across its axis.
+pub fn solid_directions(a: &PreparedSolid, b: &PreparedSolid) -> Vec<[f64; 3]> {
+    let col = |s: &PreparedSolid, j: usize| [s.rotation[0][j], s.rotation[1][j], s.rotation[2][j]];
+    let mut out = Vec::new();
+    for j in 0..3 {
+        out.push(col(a, j));
+        out.push(col(b, j));
+        for k in 0..3 {
+            out.push(cross(col(a, j), col(b, k)));
+        }
+    }
+    let between = sub(a.centre, b.centre);
+    out.push(between);
+    for s in [a, b] {
+        if let SolidKind::Cylinder { .. } = s.kind {
+            let axis = col(s, 2);
+            let along = dot(between, axis);
+            out.push(std::array::from_fn(|k| between[k] - along * axis[k]));
+        }
+    }
+    out
+}

@@ -309,3 +309,63 @@ fn the_table_and_the_torso_against_a_held_cylinder() {
         }
     }
 }
+
+/// The shortest way out of an overlap (`convex::escape`, issue 24): exact for two boxes, an
+/// upper bound of the penetration depth that separates them for any two solids, and no depth
+/// for solids that touch.
+#[test]
+fn escape_finds_the_shortest_way_out_of_an_overlap() {
+    use robot_model::convex::{escape, solid_directions};
+    // The toy vehicle's nut (100 x 87 x 40) standing on the table inside the base plate
+    // (500 x 500 x 30, on the table too): 30 mm up (and 75 mm along -x) gets it out.
+    let base = Solid::cuboid([550.0, 25.0, -585.0], [250.0, 250.0, 15.0]).prepared();
+    let nut = Solid::cuboid([775.0, 220.0, -580.0], [50.0, 43.5, 20.0]).prepared();
+    let e = escape(&nut, &base, &solid_directions(&nut, &base), false);
+    assert!((e.depth - 30.0).abs() < 1e-9, "{e:?}");
+    assert!((e.direction[2] - 1.0).abs() < 1e-12, "{e:?}");
+    let mut rng = Rng::new(24);
+    for case in 0..12 {
+        let a = random_solid(&mut rng, case % 3, [0.0; 3]).prepared();
+        let b = random_solid(&mut rng, (case / 3) % 3, [0.0; 3]);
+        let dir = unit(&mut rng);
+        let touching = placed(&a, &b, dir, 0.0);
+        // Touching: nothing to get out of (within the scene's tolerance of 0.001 mm).
+        let e = escape(&touching, &a, &solid_directions(&touching, &a), false);
+        assert!(e.depth <= 1e-3, "case {case}: touching, depth {}", e.depth);
+        let depth = rng.uniform(1.0, 30.0);
+        let mut deep = touching.clone();
+        for i in 0..3 {
+            deep.centre[i] -= depth * dir[i];
+        }
+        let s = clearance(&deep, &a);
+        let e = escape(&deep, &a, &solid_directions(&deep, &a), false);
+        // Between GJK's lower bound and the move that made the overlap.
+        assert!(
+            e.depth >= -s.clearance - 1e-6 && e.depth <= depth + 1e-6,
+            "case {case}: {} not in [{}, {depth}]",
+            e.depth,
+            -s.clearance
+        );
+        // Its move separates them: a hair further and GJK finds them apart.
+        let mut out = deep.clone();
+        for i in 0..3 {
+            out.centre[i] += (e.depth + 1e-3) * e.direction[i];
+        }
+        let after = clearance(&out, &a);
+        assert!(
+            !after.overlap && after.clearance > 0.0,
+            "case {case}: {after:?}"
+        );
+    }
+    // In the plane: a box's shadow 20 mm into the torso's ellipse from the front.
+    let robot = Robot::aros();
+    let t = &robot.torso;
+    let front = t.centre[0] + t.semi_axes[0];
+    let b = Solid::cuboid([front + 30.0, t.centre[1], -500.0], [50.0, 40.0, 20.0]).prepared();
+    let e = escape(&Shadow(&b), &TorsoSection(t), &[], true);
+    assert!((e.depth - 20.0).abs() < 1e-6, "{e:?}");
+    assert!(
+        (e.direction[0] - 1.0).abs() < 1e-9 && e.direction[2] == 0.0,
+        "{e:?}"
+    );
+}
