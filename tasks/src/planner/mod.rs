@@ -259,47 +259,16 @@ impl Planner<'_> {
         let not_graspable = || PlanError::NotGraspable {
             object: obj.name.clone(),
         };
-        let hand_model = &self.sc.robot.hand;
-        match grip {
-            Grip::Cylinder { offset, x7_sign } => {
-                let axis = obj.axis();
-                let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
-                let theta9 = hand_model.grip_theta_from_diameter(aperture)?;
-                Ok(PoseTarget {
-                    x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
-                    z_tar: axis.map(|a| a * x7_sign),
-                    d_ho: hand_model.d_ho(theta9),
-                    hand,
-                    approach: None,
-                })
-            }
-            Grip::Box {
-                face,
-                x7,
-                depth,
-                offset,
-            } => {
-                let half = obj.box_half().ok_or_else(not_graspable)?;
-                let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
-                let theta9 = hand_model.grip_theta_from_diameter(aperture)?;
-                let r = obj.shape.rotation();
-                let world = |v: [f64; 3]| -> [f64; 3] {
-                    std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
-                };
-                let (n, a) = (face.unit(), x7.unit());
-                // The face's centre, `depth` inwards, `offset` along x7 (the box's frame).
-                let local: [f64; 3] =
-                    std::array::from_fn(|k| n[k] * (half[face.axis] - depth) + a[k] * offset);
-                let p = world(local);
-                Ok(PoseTarget {
-                    x_tar: std::array::from_fn(|k| centre[k] + p[k]),
-                    z_tar: world(a),
-                    d_ho: hand_model.d_ho(theta9),
-                    hand,
-                    approach: Some(world(n).map(|v| -v)),
-                })
-            }
-        }
+        let aperture = grip.aperture(obj).ok_or_else(not_graspable)?;
+        let at = grip.target(obj, centre).ok_or_else(not_graspable)?;
+        let theta9 = self.sc.robot.hand.grip_theta_from_diameter(aperture)?;
+        Ok(PoseTarget {
+            x_tar: at.x_tar,
+            z_tar: at.z_tar,
+            d_ho: self.sc.robot.hand.d_ho(theta9),
+            hand,
+            approach: at.approach,
+        })
     }
 }
 

@@ -143,6 +143,59 @@ impl Grip {
             Grip::Box { face, x7, .. } => obj.box_half().map(|h| 2.0 * h[3 - face.axis - x7.axis]),
         }
     }
+
+    /// Where the hand holds `obj` with this grip when the object's centre is at `centre` (its
+    /// orientation as declared): the one place of this geometry, for the planner's pose
+    /// target and the scene's reach test. `None` when the grip does not fit the
+    /// object's shape.
+    pub fn target(&self, obj: &SceneObject, centre: [f64; 3]) -> Option<GripTarget> {
+        match *self {
+            Grip::Cylinder { offset, x7_sign } => {
+                obj.cylinder()?;
+                let axis = obj.axis();
+                Some(GripTarget {
+                    x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
+                    z_tar: axis.map(|a| a * x7_sign),
+                    approach: None,
+                })
+            }
+            Grip::Box {
+                face,
+                x7,
+                depth,
+                offset,
+            } => {
+                let half = obj.box_half()?;
+                let r = obj.shape.rotation();
+                let world = |v: [f64; 3]| -> [f64; 3] {
+                    std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
+                };
+                let (n, a) = (face.unit(), x7.unit());
+                // The face's centre, `depth` inwards, `offset` along x7 (the box's frame).
+                let local: [f64; 3] =
+                    std::array::from_fn(|k| n[k] * (half[face.axis] - depth) + a[k] * offset);
+                let p = world(local);
+                Some(GripTarget {
+                    x_tar: std::array::from_fn(|k| centre[k] + p[k]),
+                    z_tar: world(a),
+                    approach: Some(world(n).map(|v| -v)),
+                })
+            }
+        }
+    }
+}
+
+/// Where a grip puts the hand ([`Grip::target`]): the grasp point and the hand's axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GripTarget {
+    /// X_tar: the grasp point `H + d_HO z7` (mm).
+    pub x_tar: [f64; 3],
+    /// z_tar: the direction of the hand axis x7 (unit).
+    pub z_tar: [f64; 3],
+    /// The direction of z7 (unit, orthogonal to `z_tar`) where the grip fixes it (a box's
+    /// pinch comes from outside one face); `None`: a cylinder's side grasp, free about the
+    /// axis.
+    pub approach: Option<[f64; 3]>,
 }
 
 /// One of a box's six faces (or axis directions), in its own frame: the axis (0 = x, 1 = y,
