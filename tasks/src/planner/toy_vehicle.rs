@@ -13,7 +13,7 @@ use robot_model::{Arm, Robot, Solid};
 pub const COLUMN: [f64; 3] = [45.0, 45.0, 170.0];
 
 /// The scene's objects: name and solid. Centres and sizes from aros-facts.md; heights put each
-/// object on the table top at `table_height`.
+/// object on the table top at `table_height`, nut2 on the base plate.
 pub fn objects(table_height: f64) -> Vec<(&'static str, Solid)> {
     let t = table_height;
     let cylinder = |x: f64, y: f64, r: f64, h: f64| Solid::cylinder([x, y, t + h], r, h);
@@ -26,7 +26,12 @@ pub fn objects(table_height: f64) -> Vec<(&'static str, Solid)> {
         // nuts 100 x 87 x 40, wheels diameter 140 lying flat (40 thick), the base a 500 x 500
         // x 30 plate.
         ("nut1", cuboid(650.0, -505.0, [50.0, 43.5, 20.0])),
-        ("nut2", cuboid(775.0, 220.0, [50.0, 43.5, 20.0])),
+        // nut2 on the base plate, as in scenarios/toy-vehicle.toml (issue 24): on the table
+        // it would stand 30 mm into the plate.
+        (
+            "nut2",
+            Solid::cuboid([775.0, 220.0, t + 30.0 + 20.0], [50.0, 43.5, 20.0]),
+        ),
         ("wheel1", cylinder(505.0, 545.0, 70.0, 20.0)),
         ("wheel2", cylinder(905.0, -55.0, 70.0, 20.0)),
         ("base", cuboid(550.0, 25.0, [250.0, 250.0, 15.0])),
