@@ -458,11 +458,13 @@ fn a_new_output_set_replaces_the_old_one_whole() {
         std::fs::write(out.join(name), text).unwrap();
     }
     // A plan that fails while solving leaves the previous set as it was, and what it knows in
-    // plan.failed.json, marked incomplete, with the problem not solved (issue 14).
+    // plan.failed.json, marked incomplete, with the problem not solved (issue 14): here a
+    // solver stopped after two iterations (a column out of reach is refused before any solve
+    // since issue 24).
     let far = d.join("far.toml");
     std::fs::write(
         &far,
-        one_reach("", "").replace("[725.0, 750.0]", "[1500.0, 440.0]"),
+        one_reach("[solver]\nname = \"sqp\"\n[solver.sqp]\nmax_iter = 2\n", ""),
     )
     .unwrap();
     let o = run(&[

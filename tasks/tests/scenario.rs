@@ -1,7 +1,6 @@
 //! Scenario files: the shipped one, and each kind of bad input with the message it must give.
 #![allow(clippy::unwrap_used)]
 
-use backends::solver_by_name;
 use tasks::planner::{plan, Quiet};
 use tasks::scenario::{MovementKind, Scenario, ScenarioError};
 use tasks::PlanError;
@@ -131,23 +130,20 @@ fn start_postures_outside_the_limits_or_in_collision_are_refused() {
 }
 
 #[test]
-fn a_target_out_of_reach_names_the_violated_family() {
-    // 1.5 m in front of the robot: beyond the arm's 1044 mm reach from the shoulder.
-    let sc = parse(&one_reach(1500.0, 440.0, "")).unwrap();
-    let ipopt = solver_by_name("ipopt").unwrap();
-    match plan(&sc, ipopt.as_ref(), &mut Quiet).unwrap_err() {
-        PlanError::Unsolved {
-            problem,
-            family,
-            violation,
-            ..
-        } => {
-            assert_eq!(problem, "P1a");
-            assert!(family.starts_with("pose["), "{family}");
-            assert!(violation > 100.0, "{violation}");
-        }
-        e => panic!("{e}"),
-    }
+fn a_target_out_of_reach_is_refused_when_the_scenario_is_read() {
+    // 1.5 m in front of the robot: beyond the arm's 1044 mm reach from the shoulder. Issue
+    // 24: refused before any solve, with both distances (`tasks/tests/scenes.rs` checks the
+    // numbers), where P1a used to end unsolved on a pose row.
+    let e = parse(&one_reach(1500.0, 440.0, "")).unwrap_err();
+    assert_eq!(invalid_field(e), "movements[0].object");
+    let m = parse(&one_reach(1500.0, 440.0, ""))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        m.contains("the left arm cannot reach object `column` where it is")
+            && m.contains("beyond the arm's reach of 1044.0 mm from shoulder to palm"),
+        "{m}"
+    );
 }
 
 #[test]

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 mod raw;
+pub mod scene;
 pub mod semantics;
 pub mod settings;
 pub mod solver;
@@ -146,7 +147,7 @@ impl Grip {
 
     /// Where the hand holds `obj` with this grip when the object's centre is at `centre` (its
     /// orientation as declared): the one place of this geometry, for the planner's pose
-    /// target and the scene's reach test. `None` when the grip does not fit the
+    /// target and the scene's reach test ([`scene`]). `None` when the grip does not fit the
     /// object's shape.
     pub fn target(&self, obj: &SceneObject, centre: [f64; 3]) -> Option<GripTarget> {
         match *self {
@@ -695,7 +696,7 @@ impl Scenario {
                 ));
             }
         }
-        Ok(Scenario {
+        let sc = Scenario {
             start,
             name: raw.name,
             path: path.to_string(),
@@ -709,7 +710,11 @@ impl Scenario {
             solver,
             objects,
             movements,
-        })
+        };
+        // The scene as a whole (issue 24, item 5): objects overlapping, a destination inside
+        // an object, a grasp out of reach, refused before anything is solved.
+        scene::screen(&sc).map_err(|(f, m)| invalid(f, m))?;
+        Ok(sc)
     }
 }
 
