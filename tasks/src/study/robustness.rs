@@ -8,13 +8,16 @@
 //! shipped scenario it comes from (compiled in, so the benchmark does not depend on where it
 //! runs). A drawn variant is rejected and drawn again when the scenario's own validation
 //! refuses it (the start postures colliding with a moved object, an object off the table's
-//! bounds), when two objects come closer than [`MIN_GAP_MM`] (exact GJK clearances of the
-//! declared solids, `robot_model::convex`, as `check` measures them), or when a carried
-//! object at a movement's `to` would do so; the redraws are counted.
+//! bounds, and the scene's screening, `crate::scenario::scene`: objects overlapping, a
+//! destination inside an object, a grasp out of reach), and, on the clearances that screening
+//! measures, when two objects come closer than [`MIN_GAP_MM`] (exact GJK clearances of the
+//! declared solids, `robot_model::convex`, as `check` measures them) or when a carried object
+//! at a movement's `to` would do so; the redraws are counted. So a variant is never refused for
+//! what its scene is.
 
 use crate::plan::Plan;
 use crate::scenario::Scenario;
-use robot_model::convex::{clearance, Shadow, TorsoSection};
+use robot_model::convex::clearance;
 use serde::{Deserialize, Serialize};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -166,97 +169,58 @@ pub fn touching_groups(sc: &Scenario) -> Vec<usize> {
     (0..n).map(|i| root(&mut group, i)).collect()
 }
 
-/// Why a scene is not one a user would have written: two objects apart in the shipped scene
-/// (different `groups`, by name) closer than [`MIN_GAP_MM`], or an object carried to a
-/// movement's `to` closer than that to another object (but its support), to the table or to
-/// the torso; an object closer than that to the torso.
-/// `None` when none is.
+/// Why a scene is not one a user would have written, `None` when none is: on the clearances
+/// the scenario's own screening measures ([`crate::scenario::scene::gaps`], where the sequence
+/// has put each object), two objects apart in the shipped scene (different `groups`, by name)
+/// closer than [`MIN_GAP_MM`], an object closer than that to the torso, or an object carried
+/// to a movement's `to` (or a placement's approach point) closer than that to another object
+/// (but its support), to the table (but where it is placed on a support) or to the torso.
+/// What the screening refuses outright (objects overlapping, a destination inside an object,
+/// a grasp out of reach) the generator has already redrawn: it validates each draw first.
 pub fn scene_problem(sc: &Scenario, groups: &[(String, usize)]) -> Option<String> {
+    use crate::scenario::scene::{gaps, Moment, Other};
     let group_of = |name: &str| groups.iter().find(|g| g.0 == name).map(|g| g.1);
-    let solids: Vec<_> = sc.objects.iter().map(|o| o.shape.prepared()).collect();
-    for i in 0..sc.objects.len() {
-        for j in i + 1..sc.objects.len() {
-            let (a, b) = (&sc.objects[i].name, &sc.objects[j].name);
-            if let (Some(ga), Some(gb)) = (group_of(a), group_of(b)) {
-                if ga == gb {
-                    continue;
+    for g in gaps(sc) {
+        let c = g.clearance;
+        if c >= MIN_GAP_MM {
+            continue;
+        }
+        let a = &g.object;
+        match (&g.moment, &g.other) {
+            // Objects stand on the table.
+            (Moment::Start, Other::Table) => continue,
+            (Moment::Start, Other::Object(b)) => {
+                if let (Some(ga), Some(gb)) = (group_of(a), group_of(b)) {
+                    if ga == gb {
+                        continue;
+                    }
                 }
-            }
-            let c = clearance(&solids[i], &solids[j]).clearance;
-            if c < MIN_GAP_MM {
                 return Some(format!(
                     "objects `{a}` and `{b}` {c:.1} mm apart (less than {MIN_GAP_MM} mm)"
                 ));
             }
-        }
-    }
-    // The torso, as `check` measures a held object against it: the xy-distance between the
-    // solid's shadow and the torso's ellipse.
-    let torso = TorsoSection(&sc.robot.torso);
-    for (o, s) in sc.objects.iter().zip(&solids) {
-        let c = clearance(&Shadow(s), &torso).clearance;
-        if c < MIN_GAP_MM {
-            return Some(format!("object `{}` {c:.1} mm from the torso", o.name));
-        }
-    }
-    for (k, (object, to, support)) in placements(sc).into_iter().enumerate() {
-        let Some(o) = sc.objects.iter().find(|o| o.name == object) else {
-            continue;
-        };
-        let mut at = o.shape.clone();
-        at.centre = to;
-        let at = at.prepared();
-        if support.is_none() {
-            let low = robot_model::convex::lowest_point(&at)[2];
-            if low < sc.robot.table_height + MIN_GAP_MM {
-                return Some(format!(
-                    "`{object}` carried to its `to` (placement {k}) is {:.1} mm above the table",
-                    low - sc.robot.table_height
-                ));
+            (Moment::Start, Other::Torso) => {
+                return Some(format!("object `{a}` {c:.1} mm from the torso"))
             }
-        }
-        let c = clearance(&Shadow(&at), &torso).clearance;
-        if c < MIN_GAP_MM {
-            return Some(format!(
-                "`{object}` carried to its `to` is {c:.1} mm from the torso"
-            ));
-        }
-        for (p, other) in sc.objects.iter().enumerate() {
-            if other.name == object || Some(&other.name) == support.as_ref() {
-                continue;
-            }
-            let c = clearance(&at, &solids[p]).clearance;
-            if c < MIN_GAP_MM {
-                return Some(format!(
-                    "`{object}` carried to its `to` is {c:.1} mm from `{}`",
-                    other.name
-                ));
+            (_, Other::Object(_)) if g.against_support() => continue,
+            // A placed object stands on its support, above the table.
+            (_, Other::Table) if g.support.is_some() => continue,
+            (m, other) => {
+                let at = match m {
+                    Moment::Approach(k) => format!("its approach point (movement {})", k + 1),
+                    Moment::To(k) => format!("its `to` (movement {})", k + 1),
+                    Moment::Start => "its place".to_string(),
+                };
+                let what = match other {
+                    Other::Object(b) => format!("from `{b}`"),
+                    Other::Table => "above the table".to_string(),
+                    Other::Torso => "from the torso".to_string(),
+                };
+                return Some(format!("`{a}` carried to {at} is {c:.1} mm {what}"));
             }
         }
     }
     None
-}
-
-/// Where the movements carry objects: (object, `to`, support), read from the scenario's TOML
-/// as parsed (`transport`, `transport_place`, `hand_over`).
-fn placements(sc: &Scenario) -> Vec<(String, [f64; 3], Option<String>)> {
-    use crate::scenario::MovementKind as K;
-    let mut out = Vec::new();
-    for m in &sc.movements {
-        match &m.kind {
-            K::Transport { object, to } | K::HandOver { object, to, .. } => {
-                out.push((object.clone(), *to, None));
-            }
-            K::TransportPlace {
-                object,
-                to,
-                support,
-                ..
-            } => out.push((object.clone(), *to, support.clone())),
-            _ => {}
-        }
-    }
-    out
 }
 
 fn round1(v: f64) -> f64 {
