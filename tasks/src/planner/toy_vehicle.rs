@@ -1,5 +1,6 @@
 //! The toy-vehicle scene of aros-facts.md (HUMP's 2016 V-REP layout converted to W, objects
-//! standing on the table top) and the paper's movement 1 in the layout known to be feasible.
+//! standing on the table top, nut2 on the base plate) and the paper's movement 1 in the
+//! layout known to be feasible.
 //!
 //! Objects are the cylinders and boxes they are (issue 11): the planner's rows measure the exact
 //! distance to them ([`robot_model::Solid`]).
