@@ -214,7 +214,6 @@ pub fn grasp_pose(
     centre: [f64; 3],
     grip: crate::scenario::Grip,
 ) -> Result<GraspPose, GripFault> {
-    use crate::scenario::Grip;
     let shape = || GripFault::Shape {
         object: obj.name.clone(),
     };
@@ -226,42 +225,14 @@ pub fn grasp_pose(
             source,
         })?;
     let d_ho = hand.d_ho(theta9);
-    match grip {
-        Grip::Cylinder { offset, x7_sign } => {
-            let axis = obj.axis();
-            Ok(GraspPose {
-                x_tar: std::array::from_fn(|k| centre[k] + offset * axis[k]),
-                z_tar: axis.map(|a| a * x7_sign),
-                d_ho,
-                theta9,
-                approach: None,
-            })
-        }
-        Grip::Box {
-            face,
-            x7,
-            depth,
-            offset,
-        } => {
-            let half = obj.box_half().ok_or_else(shape)?;
-            let r = obj.shape.rotation();
-            let world = |v: [f64; 3]| -> [f64; 3] {
-                std::array::from_fn(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2])
-            };
-            let (n, a) = (face.unit(), x7.unit());
-            // The face's centre, `depth` inwards, `offset` along x7 (the box's frame).
-            let local: [f64; 3] =
-                std::array::from_fn(|k| n[k] * (half[face.axis] - depth) + a[k] * offset);
-            let p = world(local);
-            Ok(GraspPose {
-                x_tar: std::array::from_fn(|k| centre[k] + p[k]),
-                z_tar: world(a),
-                d_ho,
-                theta9,
-                approach: Some(world(n).map(|v| -v)),
-            })
-        }
-    }
+    let at = grip.target(obj, centre).ok_or_else(shape)?;
+    Ok(GraspPose {
+        x_tar: at.x_tar,
+        z_tar: at.z_tar,
+        d_ho,
+        theta9,
+        approach: at.approach,
+    })
 }
 
 impl From<GripFault> for crate::error::PlanError {
