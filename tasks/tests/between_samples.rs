@@ -1,15 +1,21 @@
 //! Between samples (issue 11, section 3): the margins that make the bounce rows, which hold at
 //! the samples only, keep their clearance at every instant ([`tasks::planner::margins::sample_margins`],
-//! `docs/geometry.md`, "Between samples").
+//! `docs/geometry.md`, "Between samples"); the joint-limit rows that hold between samples
+//! exactly (issue 24).
 #![allow(clippy::unwrap_used)]
 
 mod common;
 
+use backends::Start;
 use robot_model::{Arm, Robot, Solid, N_JOINTS};
 use tasks::motion::kin::{ArmKin, Layout};
-use tasks::motion::trajectory::sample_postures;
-use tasks::planner::margins::{between_bound, between_margin, sphere_motion, MARGIN_SUBSTEPS};
+use tasks::motion::trajectory::{bounce, direct, joint_at, sample_postures, samples};
+use tasks::planner::margins::{
+    between_bound, between_margin, joint_limit_bounds, sphere_motion, MARGIN_SUBSTEPS,
+};
+use tasks::planner::problems::bounce_posture;
 use tasks::planner::{plan, Quiet};
+use tasks::scenario::settings::PlannerSettings;
 use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
 use tasks::verify::check_plan;
@@ -243,5 +249,271 @@ fn a_coarse_plan_that_dipped_between_samples_passes_the_check() {
             let c = m.min_clearance.as_ref().unwrap().clearance;
             assert!(c >= -tasks::verify::PENETRATION_TOLERANCE, "{c}");
         }
+    }
+}
+
+/// Fine reference points per movement for the joint paths (issue 24).
+const JOINT_REF: usize = 20_000;
+
+/// A bounce layout of the left arm from `theta0` to `thetaf`, sampled at `n_t`, with `tb`.
+fn bounce_layout(
+    theta0: [f64; N_JOINTS],
+    thetaf: [f64; N_JOINTS],
+    n_t: usize,
+    tb: f64,
+) -> ArmKin {
+    let taus = samples(n_t);
+    ArmKin {
+        model: Robot::aros().arm(Arm::Left).clone(),
+        carried: None,
+        layout: Layout::Bounce {
+            theta0,
+            thetaf,
+            free_hand: true,
+            direct: taus.iter().map(|&t| direct(t)).collect(),
+            bounce: taus.iter().map(|&t| bounce(t, tb)).collect(),
+        },
+    }
+}
+
+/// The least and largest value of joint `j` on the path through `c = thetab - theta0`, on
+/// [`JOINT_REF`] points inside the movement.
+fn joint_extremes(theta0: f64, thetaf: f64, c: f64, tb: f64) -> (f64, f64) {
+    (1..JOINT_REF)
+        .map(|k| k as f64 / JOINT_REF as f64)
+        .map(|t| joint_at(theta0, thetaf, theta0 + c, direct(t), bounce(t, tb)))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+            (lo.min(q), hi.max(q))
+        })
+}
+
+#[test]
+fn the_joint_limit_rows_keep_every_joint_within_its_limits_between_samples_exactly() {
+    // Issue 24: the rows of eq. (12) at the samples, with the bounds of `joint_limit_bounds`,
+    // hold exactly when the whole path of each joint keeps within the row's limits. Each
+    // joint's rows bound c = thetab - theta0 to [c_lo, c_hi]; on a sampling a thousand times
+    // finer than the rows' the path at c_lo (c_hi) keeps within the limits and touches the
+    // lower (upper) one: sound, and not conservative.
+    let robot = Robot::aros();
+    let arm = robot.arm(Arm::Left);
+    let (lo, hi) = (arm.lower(), arm.upper());
+    let margin = 1f64.to_radians();
+    let home = arm.home();
+    // Moves from home, each end within the rows' limits; the last ends a joint on its row's
+    // limit (a final posture problem's answer on its bound), the flexions close or open.
+    let delta = [-0.6, 0.3, 0.2, -0.5, 0.4, 0.3, -0.2, 0.3, -0.2, 0.4, 0.6];
+    let thetaf_a: [f64; N_JOINTS] = std::array::from_fn(|j| home[j] + delta[j]);
+    let mut thetaf_b = thetaf_a;
+    thetaf_b[3] = lo[3] + margin;
+    thetaf_b[6] = hi[6] - margin;
+    thetaf_b[9] = lo[9];
+    let joints: Vec<usize> = (0..N_JOINTS).collect();
+    let mut dipped = 0;
+    for (thetaf, tb, n_t) in [
+        (thetaf_a, 0.5, 7),
+        (thetaf_a, 0.3, 20),
+        (thetaf_b, 0.5, 20),
+        (thetaf_b, 0.7, 4),
+    ] {
+        let kin = bounce_layout(home, thetaf, n_t, tb);
+        let Layout::Bounce { direct: g, bounce: b, .. } = &kin.layout else {
+            unreachable!()
+        };
+        let bounds = joint_limit_bounds(&kin, &joints, margin, tb, n_t);
+        for (r, &j) in joints.iter().enumerate() {
+            let mg = if j < 7 { margin } else { 0.0 };
+            let (lo_r, hi_r) = (lo[j] + mg, hi[j] - mg);
+            let (t0, tf) = (home[j], thetaf[j]);
+            // The last sample's row is the given posture: the row's own bounds.
+            assert_eq!(bounds[n_t][r], (lo_r, hi_r));
+            let base = |i: usize| joint_at(t0, tf, t0, g[i], b[i]);
+            let c_lo = (1..n_t)
+                .map(|i| (bounds[i][r].0 - base(i)) / b[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let c_hi = (1..n_t)
+                .map(|i| (bounds[i][r].1 - base(i)) / b[i])
+                .fold(f64::INFINITY, f64::min);
+            assert!(c_lo <= 0.0 && c_hi >= 0.0, "joint {j}: [{c_lo}, {c_hi}]");
+            for (c, side) in [(c_lo, 0), (c_hi, 1)] {
+                if !c.is_finite() {
+                    continue;
+                }
+                let (low, high) = joint_extremes(t0, tf, c, tb);
+                assert!(
+                    low >= lo_r - 1e-12 && high <= hi_r + 1e-12,
+                    "n_t {n_t}, tb {tb}, joint {j}, c {c}: the path reaches [{low}, {high}] \
+                     beyond [{lo_r}, {hi_r}]"
+                );
+                let touch = if side == 0 { low - lo_r } else { hi_r - high };
+                assert!(
+                    touch <= 1e-7,
+                    "n_t {n_t}, tb {tb}, joint {j}: the path keeps {touch} rad from its limit \
+                     at the rows' bound c = {c}: conservative"
+                );
+                // The samples alone let the path through: at the bound that the rows of
+                // the samples would give by themselves, it goes beyond the limit.
+                let own = if side == 0 {
+                    (1..n_t)
+                        .map(|i| (lo_r - base(i)) / b[i])
+                        .fold(f64::NEG_INFINITY, f64::max)
+                } else {
+                    (1..n_t)
+                        .map(|i| (hi_r - base(i)) / b[i])
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let (low, high) = joint_extremes(t0, tf, own, tb);
+                if low < lo_r - 1e-4 || high > hi_r + 1e-4 {
+                    dipped += 1;
+                }
+            }
+        }
+    }
+    assert!(dipped > 0, "no case where the samples alone let a joint through");
+}
+
+#[test]
+fn a_bounce_posture_pulled_past_a_flexion_limit_keeps_the_whole_path_within_it() {
+    // A bounce problem whose cost pulls the flexions' bounce posture far below their lower
+    // limit (0): the joint-limit rows bind, and before issue 24 the flexion went below the
+    // limit between the samples where its rows held (0.0033 rad in the robustness
+    // benchmark's seed 1). Its answer keeps the whole path within the limit, touching it.
+    let robot = Robot::aros();
+    let (mut s, _, _) = tasks::planner::toy_vehicle::movement1(&robot).unwrap();
+    let sc = Scenario::from_str_at(
+        &format!(
+            "{}\n[[costs.bounce]]\nname = \"open\"\nexpr = \"10 * sq(q(9) + 1)\"\n",
+            include_str!("../../scenarios/toy-vehicle.toml")
+        ),
+        "open.toml",
+        None,
+    )
+    .unwrap();
+    s.costs = sc.costs_bounce.clone();
+    // The arm alone above the table: only the joint limits bind.
+    s.obstacles.clear();
+    // The arm stays at home; the fingers end less closed than they start.
+    let mut thetaf = s.theta0;
+    thetaf[8..].fill(s.theta0[8] - 0.3);
+    let tb = 0.5;
+    for n_t in [8, 20] {
+        let settings = PlannerSettings {
+            n_t,
+            ..PlannerSettings::default()
+        };
+        let p = bounce_posture("P1b", &robot, &s, &thetaf, true, None, &settings)
+            .unwrap()
+            .compile()
+            .unwrap();
+        let solver = build_solver(&sc.solver, None).unwrap();
+        let r = solver
+            .solve(&p, &Start::of(&p), &mut backends::NoObserver)
+            .unwrap();
+        assert!(r.status.is_success(), "{} {}", r.status, r.native_status);
+        let lo = s.arm.lower()[8];
+        for j in 8..N_JOINTS {
+            let (low, _) = joint_extremes(s.theta0[j], thetaf[j], r.x[8] - s.theta0[j], tb);
+            assert!(
+                low >= lo - 1e-9,
+                "N_T = {n_t}: flexion {j} goes to {low} rad, below its limit {lo}"
+            );
+            assert!(low <= lo + 1e-6, "N_T = {n_t}: the limit does not bind: {low}");
+        }
+    }
+}
+
+/// The first movement of the robustness benchmark's variant `v003-toy-vehicle` (seed 1):
+/// the toy-vehicle scene with every object moved and an extra box, the left hand's reach.
+const V003_REACH: &str = r#"
+name = "v003-reach"
+robot = "builtin:aros"
+[settings]
+n_t = 20
+[solver]
+name = "sqp"
+[solver.options]
+max_iter = 3000
+tol = 1e-8
+[[objects]]
+name = "blue_column"
+shape = "cylinder"
+centre = [423.1, -506.9]
+diameter = 90.0
+height = 340.0
+[[objects]]
+name = "green_column"
+shape = "cylinder"
+centre = [994.1, 479.3]
+diameter = 90.0
+height = 340.0
+[[objects]]
+name = "red_column"
+shape = "cylinder"
+centre = [891.2, -644.2]
+diameter = 90.0
+height = 340.0
+[[objects]]
+name = "magenta_column"
+shape = "cylinder"
+centre = [851.8, 740.5]
+diameter = 90.0
+height = 340.0
+[[objects]]
+name = "nut1"
+shape = "box"
+centre = [626.8, -566.2]
+size = [100.0, 87.0, 40.0]
+[[objects]]
+name = "nut2"
+shape = "box"
+centre = [824.1, 290.9]
+size = [100.0, 87.0, 40.0]
+[[objects]]
+name = "wheel1"
+shape = "cylinder"
+centre = [363.1, 650.7]
+diameter = 140.0
+height = 40.0
+[[objects]]
+name = "wheel2"
+shape = "cylinder"
+centre = [990.0, -143.8]
+diameter = 140.0
+height = 40.0
+[[objects]]
+name = "base"
+shape = "box"
+centre = [599.1, 95.9]
+size = [500.0, 500.0, 30.0]
+[[objects]]
+name = "extra_box"
+shape = "box"
+centre = [715.1, 511.9]
+size = [97.0, 84.4, 38.8]
+[[movements]]
+name = "reach and grasp the column (left)"
+arm = "left"
+kind = "reach_to_grasp"
+object = "magenta_column"
+grip = { offset = -60.0, x7 = "down" }
+"#;
+
+#[test]
+fn the_robustness_variant_whose_flexions_went_below_their_limit_passes_the_check() {
+    // Before issue 24's joint-limit rule this reach's P1b answer put the left flexions 0.0033
+    // rad below their limit at 7 of the check's samples (t = 0.52 s); its rows held at the
+    // samples.
+    let dir = common::scratch("between_samples", "v003");
+    let file = dir.join("v003-reach.toml");
+    std::fs::write(&file, V003_REACH).unwrap();
+    let sc = Scenario::from_file(&file).unwrap();
+    let p = common::plan_own(&sc).unwrap();
+    let report = check_plan(&p, &sc.robot).unwrap();
+    assert!(report.passed(), "{report}");
+    let seg = &p.movements[0].segments[0];
+    let thetab = seg.thetab.as_ref().unwrap();
+    let lo = sc.robot.arm(Arm::Left).lower();
+    for j in 8..N_JOINTS {
+        let (low, _) = joint_extremes(seg.theta0[j], seg.thetaf[j], thetab[j] - seg.theta0[j], 0.5);
+        assert!(low >= lo[j] - 1e-9, "flexion {j}: {low} below {}", lo[j]);
     }
 }

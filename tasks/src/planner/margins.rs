@@ -7,6 +7,7 @@
 
 use super::problems::{bounce_kin, held_floor};
 use crate::motion::kin::{ArmKin, Layout};
+use crate::motion::trajectory::{bounce_range, joint_at};
 use crate::scenario::semantics::TargetClearance;
 use crate::scenario::settings::PlannerSettings;
 use crate::terms::setting::ArmSetting;
@@ -683,3 +684,82 @@ pub fn sample_margins(
     }
     g.done(need)
 }
+
+/// The bounds of a bounce problem's joint-limit rows (eq. 12, the family `joint_limits`) that
+/// make them hold between the samples too (issue 24), `[i][r]` for sample `i = 0..=n_t` (0
+/// unused) and the row's joint `joints[r]`. Each joint follows eq. (3) in time, `theta(tau) =
+/// theta0 + a g(tau) + c b(tau)`, linear in its bounce posture `c = thetab - theta0`, so its
+/// whole path keeps within its limits on a stretch of time exactly when `c` is within the
+/// range of [`bounce_range`] there. The row of sample `i` answers for the stretch around it
+/// (half an interval to each side; the first free sample's back to the start, the last's on
+/// to the end, since the end samples' rows are constants): its bound is the value the sample
+/// takes at the end of that range, `theta0 + a g_i + c_lo b_i` (and `c_hi` above), where that
+/// is inside the row's own bound, and the row's own bound elsewhere. Every row holds exactly
+/// when the path keeps within the limits at every instant, so no margin rounds are needed
+/// (the bounds do not depend on the bounce posture) and the optimum is the true one of the
+/// path's rule, not a conservative one.
+///
+/// The limits of the path are the row's (an arm joint `limit_margin` inside its limits, a hand
+/// joint at them), widened to an end posture that lies beyond them (a start posture within the
+/// margin of a limit: the path has to leave it); where a row's own bound and the path's
+/// conflict (only then), the path's win: they keep it within the joint's true limits.
+pub fn joint_limit_bounds(
+    kin: &ArmKin,
+    joints: &[usize],
+    limit_margin: f64,
+    tb: f64,
+    n_t: usize,
+) -> Vec<Vec<(f64, f64)>> {
+    let (lo, hi) = (kin.model.lower(), kin.model.upper());
+    let row = |j: usize| {
+        let mg = if j < 7 { limit_margin } else { 0.0 };
+        (lo[j] + mg, hi[j] - mg)
+    };
+    let Layout::Bounce {
+        theta0,
+        thetaf,
+        direct,
+        bounce,
+        ..
+    } = &kin.layout
+    else {
+        return vec![joints.iter().map(|&j| row(j)).collect(); n_t + 1];
+    };
+    let dt = 1.0 / n_t as f64;
+    (0..=n_t)
+        .map(|i| {
+            joints
+                .iter()
+                .map(|&j| {
+                    let (lo_r, hi_r) = row(j);
+                    let (g, b) = (direct[i], bounce[i]);
+                    if i == 0 || i >= n_t || !(b > 0.0) {
+                        return (lo_r, hi_r);
+                    }
+                    let (t0, tf) = (theta0[j], thetaf[j]);
+                    let lo_p = lo_r.min(t0).min(tf);
+                    let hi_p = hi_r.max(t0).max(tf);
+                    let tau = i as f64 * dt;
+                    let span = [
+                        if i == 1 { 0.0 } else { tau - dt / 2.0 },
+                        if i + 1 == n_t { 1.0 } else { tau + dt / 2.0 },
+                    ];
+                    let [c_lo, c_hi] = bounce_range(t0, tf, tb, lo_p, hi_p, span);
+                    // The sample's value at c, as the row computes it (eq. 3).
+                    let at = |c: f64| joint_at(t0, tf, t0 + c, g, b);
+                    let (p_lo, p_hi) = (
+                        if c_lo.is_finite() { at(c_lo) } else { f64::NEG_INFINITY },
+                        if c_hi.is_finite() { at(c_hi) } else { f64::INFINITY },
+                    );
+                    let (l, h) = (lo_r.max(p_lo), hi_r.min(p_hi));
+                    if l <= h {
+                        (l, h)
+                    } else {
+                        (p_lo, p_hi)
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+

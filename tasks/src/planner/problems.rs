@@ -1,7 +1,7 @@
 //! The paper's problems written in the modelling language: the final posture problem Pa
 //! (eqs. 6 to 10) and the bounce posture problem Pb (eqs. 11 to 15).
 
-use super::margins::{margin_at, SampleMargins};
+use super::margins::{joint_limit_bounds, margin_at, SampleMargins};
 use crate::error::PlanError;
 use crate::motion::kin::{ArmKin, Layout};
 use crate::motion::trajectory::{bounce, direct, samples};
@@ -654,16 +654,21 @@ pub fn add_bounce_arm_with(
         Some(thetaf),
         settings,
     )?;
-    // Eq. (12): the joints along the trajectory within the limits (a linear family).
+    // Eq. (12): the joints along the trajectory within the limits (a linear family), at the
+    // samples and between them (issue 24: `joint_limit_bounds`).
     let joints: Vec<usize> = if free_hand {
         (0..N_JOINTS).collect()
     } else {
         (0..7).collect()
     };
     let jnames: Vec<String> = joints.iter().map(|j| format!("j{}", j + 1)).collect();
-    let (jlo, jhi) = (setting.arm.lower(), setting.arm.upper());
-    let margin = settings.limit_margin;
-    let js = joints.clone();
+    let limits = joint_limit_bounds(
+        &kin,
+        &joints,
+        settings.limit_margin,
+        settings.timing.tb,
+        n_t,
+    );
     m.constraints(
         "joint_limits",
         IndexSet::range("i", 1..=n_t).times_named("joint", &names(&jnames)),
@@ -675,11 +680,7 @@ pub fn add_bounce_arm_with(
     .block_dims(1)
     .reads(&[theta.all()])
     .class(Class::Linear)
-    .bounds_with(move |i| {
-        let j = js[i[1]];
-        let mg = if j < 7 { margin } else { 0.0 };
-        (jlo[j] + mg, jhi[j] - mg)
-    })
+    .bounds_with(move |i| limits[i[0]][i[1]])
     .add()?;
     add_collisions(
         m,
