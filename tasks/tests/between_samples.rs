@@ -517,3 +517,83 @@ fn the_robustness_variant_whose_flexions_went_below_their_limit_passes_the_check
         assert!(low >= lo[j] - 1e-9, "flexion {j}: {low} below {}", lo[j]);
     }
 }
+
+/// Two movements of the right hand: it grasps the magenta column held up where the hand-over
+/// of the toy-vehicle task leaves it, and plugs it into the base, with `blue_column` at
+/// `blue` near the straight descent (the geometry of the robustness benchmark's
+/// `v003-toy-vehicle`, seed 1, whose descent passed 1.08 mm from it).
+fn descent_scene(blue: [f64; 2]) -> String {
+    format!(
+        r#"
+name = "descent"
+robot = "builtin:aros"
+[settings]
+n_t = 20
+[solver]
+name = "sqp"
+[[objects]]
+name = "blue_column"
+shape = "cylinder"
+centre = [{}, {}]
+diameter = 90.0
+height = 340.0
+[[objects]]
+name = "magenta_column"
+shape = "cylinder"
+centre = [406.4, 128.2, -246.3]
+diameter = 90.0
+height = 340.0
+[[objects]]
+name = "base"
+shape = "box"
+centre = [599.1, 95.9]
+size = [500.0, 500.0, 30.0]
+[[movements]]
+name = "grasp the column (right)"
+arm = "right"
+kind = "reach_to_grasp"
+object = "magenta_column"
+grip = {{ offset = 90.0, x7 = "up" }}
+[[movements]]
+name = "plug it into the base (right)"
+arm = "right"
+kind = "transport_place"
+object = "magenta_column"
+to = [549.1, -54.1, -400.0]
+approach = 100.0
+support = "base"
+"#,
+        blue[0], blue[1]
+    )
+}
+
+#[test]
+fn a_final_posture_on_its_row_leaves_its_bounce_problem_solvable() {
+    // Issue 24: with the blue column here, the place's Pa_1 ends with the wrist on its row
+    // against the column (5 mm), above it by 3.4e-13. That posture is the last sample of the
+    // first segment's bounce problem, a constant row no step can repair: every start of P2b
+    // failed (`numerical-trouble`, the error naming the same row). Bounded at its value
+    // (`GIVEN_TOLERANCE`), the row says what the given posture is, and P2b is solved.
+    let dir = common::scratch("between_samples", "given");
+    let file = dir.join("given.toml");
+    std::fs::write(&file, descent_scene([423.1, -488.9])).unwrap();
+    let sc = Scenario::from_file(&file).unwrap();
+    let s = build_solver(&sc.solver, None).unwrap();
+    let run = tasks::planner::plan_with(
+        &sc,
+        s.as_ref(),
+        &mut Quiet,
+        &tasks::planner::PlanOptions { keep_going: true },
+    );
+    assert!(run.error.is_none(), "{:?}", run.error);
+    let rows: Vec<_> = run.problems().collect();
+    let pa1 = rows.iter().find(|r| r.name == "P2a_1").unwrap();
+    let pb = rows.iter().find(|r| r.name == "P2b").unwrap();
+    assert!(pa1.max_violation <= 1e-6, "{}", pa1.max_violation);
+    assert!(
+        matches!(pb.status.as_str(), "optimal" | "acceptable" | "feasible"),
+        "P2b: {} ({})",
+        pb.status,
+        pb.native_status
+    );
+}

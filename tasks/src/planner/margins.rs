@@ -5,7 +5,7 @@
 //! between two moving arms; the planner raises them in a fixed point (`Planner::solve_bounce`,
 //! `joint_bounce`) until an answer needs no more.
 
-use super::problems::{bounce_kin, held_floor};
+use super::problems::{bounce_kin, held_floor, GIVEN_TOLERANCE};
 use crate::motion::kin::{ArmKin, Layout};
 use crate::motion::trajectory::{bounce_range, joint_at};
 use crate::scenario::semantics::TargetClearance;
@@ -733,7 +733,14 @@ pub fn joint_limit_bounds(
                 .map(|&j| {
                     let (lo_r, hi_r) = row(j);
                     let (g, b) = (direct[i], bounce[i]);
-                    if i == 0 || i >= n_t || !(b > 0.0) {
+                    if i >= n_t {
+                        // The given final posture: its rows are constants ([`GIVEN_TOLERANCE`]).
+                        let tf = thetaf[j];
+                        let l = if tf < lo_r && lo_r - tf <= GIVEN_TOLERANCE { tf } else { lo_r };
+                        let h = if tf > hi_r && tf - hi_r <= GIVEN_TOLERANCE { tf } else { hi_r };
+                        return (l, h);
+                    }
+                    if i == 0 || !(b > 0.0) {
                         return (lo_r, hi_r);
                     }
                     let (t0, tf) = (theta0[j], thetaf[j]);

@@ -14,7 +14,7 @@ use crate::scenario::settings::{PlannerSettings, PoseMode};
 use crate::terms::costs::{add_terms, CostContext};
 use crate::terms::expr::ProblemKind;
 use crate::terms::setting::ArmSetting;
-use nlp_core::{Class, IndexSet, Model, Sel, Vars};
+use nlp_core::{Block, Class, IndexSet, Model, Sel, Vars};
 use robot_model::{Robot, N_JOINTS};
 use std::sync::Arc;
 
@@ -94,8 +94,22 @@ fn names(v: &[String]) -> Vec<&str> {
     v.iter().map(|s| s.as_str()).collect()
 }
 
+/// How far (in the row's units) a row of a bounce problem's last sample may be above its
+/// bound at the given final posture and still be bounded at its value instead (issue 24). That
+/// sample's posture is given (the final posture problem's answer, accepted by its recheck
+/// within the backends' feasibility tolerance, 1e-6): its rows are constants of the bounce
+/// problem, and a constant above its bound by a rounding-size amount (4.3e-16 against the
+/// torso, 2.7e-14 against an obstacle, where the final posture ended on its row) is a
+/// violation that no step repairs, so the SQP's elastic subproblem stops at its start and
+/// every start fails. Bounded at its value, the row says what the given posture is; larger
+/// violations are left to fail as they are. A choice of this project.
+pub const GIVEN_TOLERANCE: f64 = 1e-6;
+
 /// Adds the collision families (torso, table, obstacles, other arm) over `blocks` x spheres,
 /// as one group: a block computes the arm's spheres once for the rows of all four (issue 6).
+/// `given`: the block of the sample whose posture is given (a bounce problem's last, `n_t`),
+/// whose rows are bounded as [`GIVEN_TOLERANCE`] says.
+#[allow(clippy::too_many_arguments)]
 fn add_collisions(
     m: &mut Model,
     robot: &Robot,
@@ -107,6 +121,7 @@ fn add_collisions(
     margin: f64,
     pairs: Option<&PairSet>,
     between: &SampleMargins,
+    given: Option<usize>,
 ) -> Result<(), PlanError> {
     let spheres = sphere_set(kin);
     let sp = names(&spheres);
@@ -204,9 +219,42 @@ fn add_collisions(
         obstacles: obstacles.map(|(b, _)| b),
         other: other.map(|(b, _)| b),
     };
+    // The rows of the sample whose posture is given (a bounce problem's last) are constants:
+    // one that the given posture violates by at most GIVEN_TOLERANCE is bounded at its value.
+    let allowed = given.map(|i| {
+        let x0 = kin.vars_of(&setting.theta0);
+        let lens: Vec<usize> = members.iter().map(|(_, r)| r.len()).collect();
+        let mut out = vec![0.0; lens.iter().sum()];
+        block.eval(&[i], &x0, &mut out);
+        let mut rest = &out[..];
+        let per: Vec<Vec<f64>> = lens
+            .iter()
+            .map(|&l| {
+                let (mine, more) = rest.split_at(l);
+                rest = more;
+                mine.iter()
+                    .map(|&v| if v > 0.0 && v <= GIVEN_TOLERANCE { v } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        (i, per)
+    });
     let mut g = m.constraint_group("collisions", blocks, block).reads(&[x]);
-    for (name, rows) in members {
-        g = g.member(name, rows, f64::NEG_INFINITY, 0.0);
+    for (mi, (name, rows)) in members.into_iter().enumerate() {
+        g = match allowed.as_ref().map(|(i, a)| (*i, &a[mi])) {
+            Some((i, a)) if a.iter().any(|&v| v > 0.0) => {
+                let (a, dims) = (a.clone(), rows.dims().to_vec());
+                g.member_with(name, rows, move |t| {
+                    let flat = t[1..]
+                        .iter()
+                        .zip(&dims)
+                        .fold(0, |f, (&v, d)| f * d.len() + (v - d.value(0)));
+                    let up = if t[0] == i { a[flat] } else { 0.0 };
+                    (f64::NEG_INFINITY, up)
+                })
+            }
+            _ => g.member(name, rows, f64::NEG_INFINITY, 0.0),
+        };
     }
     g.add()?;
     Ok(())
@@ -465,6 +513,7 @@ pub fn add_final_arm(
         0.0,
         None,
         &SampleMargins::default(),
+        None,
     )?;
     Ok((theta, kin))
 }
@@ -693,6 +742,7 @@ pub fn add_bounce_arm_with(
         settings.sample_margin,
         pairs,
         between,
+        Some(n_t),
     )?;
     add_lift_off(m, robot, &kin, setting, theta.all())?;
     if let Some(tc) = target {
