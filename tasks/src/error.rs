@@ -164,6 +164,26 @@ pub enum PlanError {
         /// What is wrong.
         message: String,
     },
+    /// A segment of a movement that no problem of its own plans (the straight descent of a
+    /// `transport_place`, issue 24) does not keep the rows of a bounce problem, and the bounce
+    /// posture planned for it (`problem`) was not found.
+    #[error("movement {movement} (`{name}`), segment {segment} ({what}): {detail}; its bounce posture, problem `{problem}`, was not found: {cause}")]
+    Segment {
+        /// 1-based movement.
+        movement: usize,
+        /// Its name.
+        name: String,
+        /// 1-based segment.
+        segment: usize,
+        /// What the segment is.
+        what: String,
+        /// Where it does not keep its rows: the sphere, the obstacle, how near, when.
+        detail: String,
+        /// The bounce problem made for it.
+        problem: String,
+        /// Why that problem has no answer.
+        cause: String,
+    },
     /// The model could not be built.
     #[error(transparent)]
     Model(#[from] nlp_core::ModelError),

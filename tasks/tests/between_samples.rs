@@ -1,7 +1,8 @@
 //! Between samples (issue 11, section 3): the margins that make the bounce rows, which hold at
 //! the samples only, keep their clearance at every instant ([`tasks::planner::margins::sample_margins`],
 //! `docs/geometry.md`, "Between samples"); the joint-limit rows that hold between samples
-//! exactly (issue 24).
+//! exactly, the given last sample, and the straight descent of a place checked and planned
+//! like a bounce problem (issue 24).
 #![allow(clippy::unwrap_used)]
 
 mod common;
@@ -11,7 +12,8 @@ use robot_model::{Arm, Robot, Solid, N_JOINTS};
 use tasks::motion::kin::{ArmKin, Layout};
 use tasks::motion::trajectory::{bounce, direct, joint_at, sample_postures, samples};
 use tasks::planner::margins::{
-    between_bound, between_margin, joint_limit_bounds, sphere_motion, MARGIN_SUBSTEPS,
+    between_bound, between_margin, joint_limit_bounds, sphere_motion, BetweenSamples,
+    SampleMargins, WorstPair, MARGIN_SUBSTEPS,
 };
 use tasks::planner::problems::bounce_posture;
 use tasks::planner::{plan, Quiet};
@@ -19,6 +21,7 @@ use tasks::scenario::settings::PlannerSettings;
 use tasks::scenario::solver::build_solver;
 use tasks::scenario::Scenario;
 use tasks::verify::check_plan;
+use tasks::PlanError;
 
 /// Reference points per step of the planner's grid (`MARGIN_SUBSTEPS` per interval).
 const REF: usize = 20;
@@ -596,4 +599,90 @@ fn a_final_posture_on_its_row_leaves_its_bounce_problem_solvable() {
         pb.status,
         pb.native_status
     );
+}
+
+#[test]
+fn a_descent_that_passes_an_obstacle_gets_a_bounce_posture_that_keeps_its_clearance() {
+    // Issue 24: the straight descent of a place was constrained by no problem. With the
+    // blue column 6 mm nearer than in the benchmark's variant, the wrist went 7.2 mm into it
+    // during the descent (the plan failed its check); 18 mm nearer, the first segment's bounce
+    // problem failed at every start, its last sample's wrist row (the final posture problem's
+    // answer, on that row) above its bound by 3.4e-13. Now the planner checks the descent
+    // with a bounce problem's rows, gives it a bounce posture (P2b_2), and the plan passes
+    // its check with every sphere at least the obstacle clearance (5 mm) from the column.
+    let dir = common::scratch("between_samples", "descent");
+    for (k, blue) in [[429.1, -494.9], [423.1, -488.9]].into_iter().enumerate() {
+        let file = dir.join(format!("descent{k}.toml"));
+        std::fs::write(&file, descent_scene(blue)).unwrap();
+        let sc = Scenario::from_file(&file).unwrap();
+        let p = common::plan_own(&sc).unwrap();
+        let report = check_plan(&p, &sc.robot).unwrap();
+        assert!(report.passed(), "blue column at {blue:?}: {report}");
+        let place = &p.movements[1];
+        let names: Vec<&str> = place.problems.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names, ["P2a_1", "P2a_2", "P2b", "P2b_2"], "{blue:?}");
+        assert_eq!(place.segments.len(), 2);
+        assert!(place.segments[1].thetab.is_some());
+        let c = report.movements[1].min_clearance.as_ref().unwrap().clearance;
+        assert!(
+            c >= sc.settings.obstacle_clearance - 1e-6,
+            "blue column at {blue:?}: {c} mm"
+        );
+        if k == 0 {
+            // The descent's bounce problem is checked like every other one.
+            let (checks, error) =
+                tasks::study::check_terms::check_terms(&sc, &mut Quiet, &mut |_| {}).unwrap();
+            assert!(error.is_none(), "{error:?}");
+            let descent = checks.iter().find(|c| c.problem == "P2b_2").unwrap();
+            assert!(descent.passed(), "{}", descent.lines().join("\n"));
+        }
+    }
+}
+
+#[test]
+fn a_descent_without_a_bounce_posture_is_named_by_its_segment_sphere_and_obstacle() {
+    // What the error of a descent whose bounce problem has no answer says: the movement, the
+    // segment, the sphere, the obstacle and how near, from the least slack between samples.
+    let robot = Robot::aros();
+    let (s, _, _) = tasks::planner::toy_vehicle::movement1(&robot).unwrap();
+    let settings = PlannerSettings::default();
+    let ns = robot_model::N_SPHERES;
+    let l = s.obstacles.iter().position(|o| o.name == "blue_column").unwrap();
+    let between = BetweenSamples {
+        need: SampleMargins::default(),
+        slack: -3.9,
+        worst: ("obstacles", 9, l * ns + 3),
+    };
+    let w = WorstPair::of(&between, &s, true, &settings).unwrap();
+    assert_eq!((w.family, w.interval), ("obstacles", 9));
+    assert_eq!((w.sphere.as_str(), w.obstacle.as_str()), ("wrist", "blue_column"));
+    assert!((w.clearance - 1.1).abs() < 1e-12 && w.keeps == 5.0, "{w:?}");
+    let held = BetweenSamples {
+        slack: 1e-3,
+        ..between.clone()
+    };
+    assert!(WorstPair::of(&held, &s, true, &settings).is_none());
+    let other = BetweenSamples {
+        slack: -0.5,
+        worst: ("other_arm", 3, 2 * s.other.spheres.len() + 1),
+        ..between
+    };
+    let w = WorstPair::of(&other, &s, true, &settings).unwrap();
+    assert_eq!(
+        (w.sphere.as_str(), w.obstacle.as_str()),
+        ("forearm", "the other arm's `elbow`")
+    );
+    let e = PlanError::Segment {
+        movement: 5,
+        name: "plug it in".into(),
+        segment: 2,
+        what: "the straight descent from P5a_1's posture to P5a_2's".into(),
+        detail: "the direct movement brings sphere `wrist` to 1.081 mm of `blue_column`".into(),
+        problem: "P5b_2".into(),
+        cause: "problem `P5b_2` was not solved".into(),
+    };
+    let m = e.to_string();
+    for part in ["movement 5 (`plug it in`), segment 2", "`wrist`", "`blue_column`", "`P5b_2`"] {
+        assert!(m.contains(part), "{m}");
+    }
 }

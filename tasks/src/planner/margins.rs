@@ -770,3 +770,69 @@ pub fn joint_limit_bounds(
         .collect()
 }
 
+/// Where a movement's rows do not hold between samples, in words: the least slack of
+/// [`sample_margins`] (`between`, computed for `setting` with `free_hand`) as the sphere, what
+/// it comes near, and how near. `None` when every row holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorstPair {
+    /// The family (`torso`, `table`, `obstacles`, `other_arm`, `target_clearance`).
+    pub family: &'static str,
+    /// The interval, from sample `interval` to `interval + 1`.
+    pub interval: usize,
+    /// The sphere of the moving arm (`wrist`, `object1`).
+    pub sphere: String,
+    /// What it comes near: `torso`, `table`, an object's name, `the other arm's `elbow``.
+    pub obstacle: String,
+    /// The least clearance there (mm; negative: inside).
+    pub clearance: f64,
+    /// The clearance its row keeps (mm).
+    pub keeps: f64,
+}
+
+impl WorstPair {
+    /// The pair of `between`'s least slack, if it is below the rounding of
+    /// [`BetweenSamples::holds`].
+    pub fn of(
+        between: &BetweenSamples,
+        setting: &ArmSetting,
+        free_hand: bool,
+        settings: &PlannerSettings,
+    ) -> Option<Self> {
+        if between.holds() {
+            return None;
+        }
+        let (family, interval, r) = between.worst;
+        let kin = bounce_kin(setting, &setting.theta0, free_hand, settings);
+        let names = kin.sphere_names();
+        let ns = names.len().max(1);
+        let name = |k: usize| names.get(k).cloned().unwrap_or_else(|| format!("{k}"));
+        let (sphere, obstacle, keeps) = match family {
+            "obstacles" => (
+                name(r % ns),
+                setting
+                    .obstacles
+                    .get(r / ns)
+                    .map_or_else(|| "an obstacle".into(), |o| o.name.clone()),
+                settings.obstacle_clearance,
+            ),
+            "other_arm" => {
+                let no = setting.other.spheres.len().max(1);
+                let j = r % no;
+                let other = robot_model::SPHERE_NAMES
+                    .get(j)
+                    .map_or_else(|| format!("{j}"), |s| s.to_string());
+                (name(r / no), format!("the other arm's `{other}`"), 0.0)
+            }
+            "target_clearance" => (name(r), "the object it grasps or releases".into(), 0.0),
+            f => (name(r), f.to_string(), 0.0),
+        };
+        Some(Self {
+            family,
+            interval,
+            sphere,
+            obstacle,
+            clearance: keeps + between.slack,
+            keeps,
+        })
+    }
+}
