@@ -611,6 +611,16 @@ pub fn escape(a: &dyn Convex, b: &dyn Convex, candidates: &[[f64; 3]], planar: b
         .filter(|(d, _, _)| d.is_finite())
         .collect();
     scored.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // A candidate along which they do not overlap (an object standing on another, along the
+    // normal of the face it stands on): nothing to get out of.
+    if let Some(&(d, u, true)) = scored.iter().find(|s| s.2) {
+        if d <= 0.0 {
+            return Escape {
+                depth: d,
+                direction: u,
+            };
+        }
+    }
     // Refine the few best directions: a pattern search on the sphere (eight ways round, so
     // that it follows a ridge where a box's edge or corner makes one), then the normal of the
     // contact that the move found makes (GJK's nearest points once moved a hair further),

@@ -211,12 +211,13 @@ fn above_table(solid: &PreparedSolid, table: f64) -> f64 {
     lowest_point(solid)[2] - table
 }
 
-/// Every clearance of the scene that [`screen`] and the robustness generator judge: at the
+/// The clearances of the scene that [`screen`] and the robustness generator judge: at the
 /// start every two objects (the later one measured against the earlier), each object against
 /// the table top and the torso; at each destination (and approach point) the object carried
 /// there against every other object where the sequence has put it then, the table and the
-/// torso.
-pub fn gaps(sc: &Scenario) -> Vec<Gap> {
+/// torso. Two objects whose bounding spheres are at least `within` mm apart are left out
+/// (their clearance is at least that), so that a crowded scene costs little.
+pub fn gaps(sc: &Scenario, within: f64) -> Vec<Gap> {
     let robot = &sc.robot;
     let torso = TorsoSection(&robot.torso);
     let mut out = Vec::new();
@@ -226,7 +227,12 @@ pub fn gaps(sc: &Scenario) -> Vec<Gap> {
                    others: &mut dyn Iterator<Item = &SceneObject>,
                    support: &Option<String>| {
         let s = obj.shape.prepared();
+        let r = obj.shape.kind.bounding_radius();
         for o in others {
+            let apart = dist(obj.shape.centre, o.shape.centre) - r - o.shape.kind.bounding_radius();
+            if apart >= within {
+                continue;
+            }
             let sep = clearance(&s, &o.shape.prepared());
             out.push(Gap {
                 moment,
@@ -643,6 +649,13 @@ fn grasps(
             }
         }
         MovementKind::ReachBoth { right, left } => {
+            // A goal some hand holds already, or a hand that is not empty: the planner refuses
+            // the movement for that (naming the hand), which says more than a reach would.
+            let taken = |name: &str| st.find(name).is_some_and(|i| !st.holds[i].is_empty());
+            let busy = |arm: Arm| st.holds.iter().any(|h| h.iter().any(|x| x.0 == arm));
+            if taken(&right.object) || taken(&left.object) || busy(Arm::Right) || busy(Arm::Left) {
+                return out;
+            }
             for (arm, g, side) in [(Arm::Right, right, "right"), (Arm::Left, left, "left")] {
                 if let Some(i) = st.find(&g.object) {
                     out.push((
@@ -773,7 +786,7 @@ fn point_inside(sc: &Scenario, k: usize, st: &State) -> Option<Refusal> {
 /// the order of the sequence: the scene at the start, then each movement's destination point,
 /// the object there, and its grasps. Microseconds to milliseconds: no solve.
 pub fn screen(sc: &Scenario) -> Result<(), Refusal> {
-    let all = gaps(sc);
+    let all = gaps(sc, TOUCHING);
     for g in all.iter().filter(|g| g.moment == Moment::Start) {
         if let Some(r) = refusal(sc, g) {
             return Err(r);

@@ -180,7 +180,7 @@ pub fn touching_groups(sc: &Scenario) -> Vec<usize> {
 pub fn scene_problem(sc: &Scenario, groups: &[(String, usize)]) -> Option<String> {
     use crate::scenario::scene::{gaps, Moment, Other};
     let group_of = |name: &str| groups.iter().find(|g| g.0 == name).map(|g| g.1);
-    for g in gaps(sc) {
+    for g in gaps(sc, MIN_GAP_MM) {
         let c = g.clearance;
         if c >= MIN_GAP_MM {
             continue;
