@@ -510,7 +510,7 @@ fn the_robustness_variant_whose_flexions_went_below_their_limit_passes_the_check
     std::fs::write(&file, V003_REACH).unwrap();
     let sc = Scenario::from_file(&file).unwrap();
     let p = common::plan_own(&sc).unwrap();
-    let report = check_plan(&p, &sc.robot).unwrap();
+    let report = check_plan(&p, &sc).unwrap();
     assert!(report.passed(), "{report}");
     let seg = &p.movements[0].segments[0];
     let thetab = seg.thetab.as_ref().unwrap();
@@ -616,7 +616,7 @@ fn a_descent_that_passes_an_obstacle_gets_a_bounce_posture_that_keeps_its_cleara
         std::fs::write(&file, descent_scene(blue)).unwrap();
         let sc = Scenario::from_file(&file).unwrap();
         let p = common::plan_own(&sc).unwrap();
-        let report = check_plan(&p, &sc.robot).unwrap();
+        let report = check_plan(&p, &sc).unwrap();
         assert!(report.passed(), "blue column at {blue:?}: {report}");
         let place = &p.movements[1];
         let names: Vec<&str> = place.problems.iter().map(|r| r.name.as_str()).collect();
