@@ -468,7 +468,7 @@ size = [100.0, 87.0, 40.0]
 [[objects]]
 name = "nut2"
 shape = "box"
-centre = [824.1, 290.9]
+centre = [824.1, 290.9, -550.0]  # on the base plate, as the shipped scenes stand it (issue 24)
 size = [100.0, 87.0, 40.0]
 [[objects]]
 name = "wheel1"
