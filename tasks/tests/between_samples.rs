@@ -259,12 +259,7 @@ fn a_coarse_plan_that_dipped_between_samples_passes_the_check() {
 const JOINT_REF: usize = 20_000;
 
 /// A bounce layout of the left arm from `theta0` to `thetaf`, sampled at `n_t`, with `tb`.
-fn bounce_layout(
-    theta0: [f64; N_JOINTS],
-    thetaf: [f64; N_JOINTS],
-    n_t: usize,
-    tb: f64,
-) -> ArmKin {
+fn bounce_layout(theta0: [f64; N_JOINTS], thetaf: [f64; N_JOINTS], n_t: usize, tb: f64) -> ArmKin {
     let taus = samples(n_t);
     ArmKin {
         model: Robot::aros().arm(Arm::Left).clone(),
@@ -319,7 +314,12 @@ fn the_joint_limit_rows_keep_every_joint_within_its_limits_between_samples_exact
         (thetaf_b, 0.7, 4),
     ] {
         let kin = bounce_layout(home, thetaf, n_t, tb);
-        let Layout::Bounce { direct: g, bounce: b, .. } = &kin.layout else {
+        let Layout::Bounce {
+            direct: g,
+            bounce: b,
+            ..
+        } = &kin.layout
+        else {
             unreachable!()
         };
         let bounds = joint_limit_bounds(&kin, &joints, margin, tb, n_t);
@@ -371,7 +371,10 @@ fn the_joint_limit_rows_keep_every_joint_within_its_limits_between_samples_exact
             }
         }
     }
-    assert!(dipped > 0, "no case where the samples alone let a joint through");
+    assert!(
+        dipped > 0,
+        "no case where the samples alone let a joint through"
+    );
 }
 
 #[test]
@@ -419,7 +422,10 @@ fn a_bounce_posture_pulled_past_a_flexion_limit_keeps_the_whole_path_within_it()
                 low >= lo - 1e-9,
                 "N_T = {n_t}: flexion {j} goes to {low} rad, below its limit {lo}"
             );
-            assert!(low <= lo + 1e-6, "N_T = {n_t}: the limit does not bind: {low}");
+            assert!(
+                low <= lo + 1e-6,
+                "N_T = {n_t}: the limit does not bind: {low}"
+            );
         }
     }
 }
@@ -623,7 +629,11 @@ fn a_descent_that_passes_an_obstacle_gets_a_bounce_posture_that_keeps_its_cleara
         assert_eq!(names, ["P2a_1", "P2a_2", "P2b", "P2b_2"], "{blue:?}");
         assert_eq!(place.segments.len(), 2);
         assert!(place.segments[1].thetab.is_some());
-        let c = report.movements[1].min_clearance.as_ref().unwrap().clearance;
+        let c = report.movements[1]
+            .min_clearance
+            .as_ref()
+            .unwrap()
+            .clearance;
         assert!(
             c >= sc.settings.obstacle_clearance - 1e-6,
             "blue column at {blue:?}: {c} mm"
@@ -647,7 +657,11 @@ fn a_descent_without_a_bounce_posture_is_named_by_its_segment_sphere_and_obstacl
     let (s, _, _) = tasks::planner::toy_vehicle::movement1(&robot).unwrap();
     let settings = PlannerSettings::default();
     let ns = robot_model::N_SPHERES;
-    let l = s.obstacles.iter().position(|o| o.name == "blue_column").unwrap();
+    let l = s
+        .obstacles
+        .iter()
+        .position(|o| o.name == "blue_column")
+        .unwrap();
     let between = BetweenSamples {
         need: SampleMargins::default(),
         slack: -3.9,
@@ -655,7 +669,10 @@ fn a_descent_without_a_bounce_posture_is_named_by_its_segment_sphere_and_obstacl
     };
     let w = WorstPair::of(&between, &s, true, &settings).unwrap();
     assert_eq!((w.family, w.interval), ("obstacles", 9));
-    assert_eq!((w.sphere.as_str(), w.obstacle.as_str()), ("wrist", "blue_column"));
+    assert_eq!(
+        (w.sphere.as_str(), w.obstacle.as_str()),
+        ("wrist", "blue_column")
+    );
     assert!((w.clearance - 1.1).abs() < 1e-12 && w.keeps == 5.0, "{w:?}");
     let held = BetweenSamples {
         slack: 1e-3,
@@ -682,7 +699,12 @@ fn a_descent_without_a_bounce_posture_is_named_by_its_segment_sphere_and_obstacl
         cause: "problem `P5b_2` was not solved".into(),
     };
     let m = e.to_string();
-    for part in ["movement 5 (`plug it in`), segment 2", "`wrist`", "`blue_column`", "`P5b_2`"] {
+    for part in [
+        "movement 5 (`plug it in`), segment 2",
+        "`wrist`",
+        "`blue_column`",
+        "`P5b_2`",
+    ] {
         assert!(m.contains(part), "{m}");
     }
 }

@@ -736,8 +736,16 @@ pub fn joint_limit_bounds(
                     if i >= n_t {
                         // The given final posture: its rows are constants ([`GIVEN_TOLERANCE`]).
                         let tf = thetaf[j];
-                        let l = if tf < lo_r && lo_r - tf <= GIVEN_TOLERANCE { tf } else { lo_r };
-                        let h = if tf > hi_r && tf - hi_r <= GIVEN_TOLERANCE { tf } else { hi_r };
+                        let l = if tf < lo_r && lo_r - tf <= GIVEN_TOLERANCE {
+                            tf
+                        } else {
+                            lo_r
+                        };
+                        let h = if tf > hi_r && tf - hi_r <= GIVEN_TOLERANCE {
+                            tf
+                        } else {
+                            hi_r
+                        };
                         return (l, h);
                     }
                     if i == 0 || !(b > 0.0) {
@@ -755,8 +763,16 @@ pub fn joint_limit_bounds(
                     // The sample's value at c, as the row computes it (eq. 3).
                     let at = |c: f64| joint_at(t0, tf, t0 + c, g, b);
                     let (p_lo, p_hi) = (
-                        if c_lo.is_finite() { at(c_lo) } else { f64::NEG_INFINITY },
-                        if c_hi.is_finite() { at(c_hi) } else { f64::INFINITY },
+                        if c_lo.is_finite() {
+                            at(c_lo)
+                        } else {
+                            f64::NEG_INFINITY
+                        },
+                        if c_hi.is_finite() {
+                            at(c_hi)
+                        } else {
+                            f64::INFINITY
+                        },
                     );
                     let (l, h) = (lo_r.max(p_lo), hi_r.min(p_hi));
                     if l <= h {

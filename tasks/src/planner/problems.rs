@@ -233,7 +233,13 @@ fn add_collisions(
                 let (mine, more) = rest.split_at(l);
                 rest = more;
                 mine.iter()
-                    .map(|&v| if v > 0.0 && v <= GIVEN_TOLERANCE { v } else { 0.0 })
+                    .map(|&v| {
+                        if v > 0.0 && v <= GIVEN_TOLERANCE {
+                            v
+                        } else {
+                            0.0
+                        }
+                    })
                     .collect()
             })
             .collect();
