@@ -165,16 +165,18 @@ impl Walk<'_> {
         self.objs[i].holds.iter().map(|h| h.arm).collect()
     }
 
-    /// The target of holding object `i` with `grip` at `centre`.
-    fn target(&self, i: usize, centre: [f64; 3], grip: Grip) -> Result<Target, String> {
+    /// The target of holding object `i` with `grip` at `centre`, and the flexion `theta_9`
+    /// that closes the hand on it.
+    fn target(&self, i: usize, centre: [f64; 3], grip: Grip) -> Result<(Target, f64), String> {
         let g = grasp_pose(&self.sc.robot.hand, &self.objs[i].decl, centre, grip)
             .map_err(|e| e.to_string())?;
-        Ok(Target {
+        let t = Target {
             x_tar: g.x_tar,
             z_tar: g.z_tar,
             d_ho: g.d_ho,
             approach: g.approach,
-        })
+        };
+        Ok((t, g.theta9))
     }
 
     /// The derived carried object: object `i` as `arm` holds it, with the plan's covering
@@ -564,9 +566,16 @@ fn movement(
     // The hand joints fixed at the end (a grasp's closure), per arm.
     let mut closed: Vec<(Arm, [f64; N_JOINTS], f64)> = Vec::new();
     let mut target_fault: Option<String> = None;
-    let mut set = |slot: &mut Option<Target>, r: Result<Target, String>| match r {
-        Ok(t) => *slot = Some(t),
-        Err(e) => target_fault = Some(e),
+    // Sets a segment's target; the closing flexion where the grip can be made.
+    let mut set = |slot: &mut Option<Target>, r: Result<(Target, f64), String>| match r {
+        Ok((t, theta9)) => {
+            *slot = Some(t);
+            Some(theta9)
+        }
+        Err(e) => {
+            target_fault = Some(e);
+            None
+        }
     };
     let one_arm = second.is_none();
     if one_arm {
@@ -598,7 +607,7 @@ fn movement(
             let Some(i) = need(w, o) else { return false };
             object = Some(o.clone());
             let centre = w.objs[i].decl.shape.centre;
-            set(&mut targets[0], w.target(i, centre, *grip));
+            let theta9 = set(&mut targets[0], w.target(i, centre, *grip));
             if w.objs[i].holds.iter().any(|h| h.arm == main) {
                 w.fault(
                     ix,
@@ -616,8 +625,8 @@ fn movement(
                 scene_reason.push((o.clone(), "grasped".into()));
             }
             exempt.push((o.clone(), "grasped".into()));
-            if let Ok(g) = grasp_pose(&robot.hand, &w.objs[i].decl, centre, *grip) {
-                closed.push((main, end_main, g.theta9));
+            if let Some(theta9) = theta9 {
+                closed.push((main, end_main, theta9));
             }
             effects.push(Effect::Grasp(i, main, *grip, end_main));
         }
@@ -638,13 +647,13 @@ fn movement(
                 }
                 let centre = w.objs[i].decl.shape.centre;
                 let r = w.target(i, centre, goal.grip);
-                if n == 0 {
-                    set(&mut targets[0], r);
+                let slot = if n == 0 {
+                    &mut targets[0]
                 } else {
-                    set(&mut targets2[0], r);
-                }
-                if let Ok(g) = grasp_pose(&robot.hand, &w.objs[i].decl, centre, goal.grip) {
-                    closed.push((arm, q, g.theta9));
+                    &mut targets2[0]
+                };
+                if let Some(theta9) = set(slot, r) {
+                    closed.push((arm, q, theta9));
                 }
                 effects.push(Effect::Grasp(i, arm, goal.grip, q));
             }
@@ -784,16 +793,15 @@ fn movement(
                 .iter()
                 .find(|h| h.arm == giver)
                 .map(|h| h.grip);
-            set(&mut targets[0], w.target(i, *to, *grip));
+            if let Some(theta9) = set(&mut targets[0], w.target(i, *to, *grip)) {
+                closed.push((main, end_main, theta9));
+            }
             if let Some(gg) = gg {
                 set(&mut targets2[0], w.target(i, *to, gg));
             }
             carried_idle = Some((i, giver));
             idle_reason = Some("grasped".into());
             exempt.push((o.clone(), "grasped".into()));
-            if let Ok(g) = grasp_pose(&robot.hand, &w.objs[i].decl, *to, *grip) {
-                closed.push((main, end_main, g.theta9));
-            }
             effects.push(Effect::MoveTo(i, *to));
             effects.push(Effect::Grasp(i, main, *grip, end_main));
         }
